@@ -1,0 +1,71 @@
+"""The leader robot: a kinematic reference, Eqs. (47), (1) and (4)."""
+
+from __future__ import annotations
+
+from typing import Callable, Mapping
+
+import numpy as np
+
+from .block import Block, State, scatter
+from .dynamics import integrate
+from .kinematics import jacobian, jacobian_pinv, world_velocity
+from .params import LeaderParams, RobotParams
+from .plant import BODY_VELOCITY, POSE, WHEELS
+
+BodyProfile = Callable[[float], np.ndarray]
+
+
+class Leader(Block):
+    """Kinematic leader (adopted: it follows its reference exactly).
+
+    ``kind='paper'``: wheel speeds (47), ``w1 = w4 = a - b cos(omega t)``, ``w2 = w3 = a + b cos(omega t)``,
+    body velocity ``v = J w`` (1).  ``kind='body-velocity'``: ``v(t) = v0 + v_amp cos(v_omega t + v_phase)``
+    and ``w = J+ v`` (2); a Python callable ``profile(t) -> v`` may replace the formula.
+    The pose integrates (4).  No inputs; outputs pose, body velocity and wheel speeds at the output time.
+    """
+
+    inputs = ()
+    outputs = POSE + BODY_VELOCITY + WHEELS
+
+    def __init__(self, params: LeaderParams | None = None, robot: RobotParams | None = None,
+                 profile: BodyProfile | None = None):
+        self.params = params or LeaderParams()
+        self.robot = robot or RobotParams()
+        self.J = jacobian(self.robot)
+        self.J_pinv = jacobian_pinv(self.robot)
+        self.profile = profile
+
+    def wheel_speeds(self, t: float) -> np.ndarray:
+        p = self.params
+        if p.kind == "paper" and self.profile is None:
+            c = p.b * np.cos(p.omega * t)
+            return np.array([p.a - c, p.a + c, p.a + c, p.a - c])
+        return self.J_pinv @ self.body_velocity(t)
+
+    def body_velocity(self, t: float) -> np.ndarray:
+        p = self.params
+        if self.profile is not None:
+            return np.asarray(self.profile(t), dtype=float)
+        if p.kind == "paper":
+            return self.J @ self.wheel_speeds(t)
+        return np.asarray(p.v0) + np.asarray(p.v_amp) * np.cos(p.v_omega * t + np.asarray(p.v_phase))
+
+    def initial_state(self) -> State:
+        p = self.params
+        return {"pose": np.array([p.x0, p.y0, p.theta0], dtype=float)}
+
+    def _outputs(self, t: float, pose: np.ndarray) -> dict:
+        out: dict = {}
+        scatter(out, POSE, pose)
+        scatter(out, BODY_VELOCITY, self.body_velocity(t))
+        scatter(out, WHEELS, self.wheel_speeds(t))
+        return out
+
+    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
+        return self._outputs(t, state["pose"])
+
+    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
+        self._check_step(inputs, dt)
+        pose = integrate(lambda s, x: world_velocity(x[2], self.body_velocity(s)), t, state["pose"], dt,
+                         self.params.method, self.params.substeps)
+        return {"pose": pose}, self._outputs(t + dt, pose)

@@ -1,0 +1,153 @@
+"""Formation MPC as a block, Eqs. (14)-(24): one follower, or the stacked problem (17) of n followers."""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .block import Block, State, names, scatter, vector
+from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
+from .kinematics import jacobian_pinv
+from .params import MPCParams, RobotParams
+from .qp import MPCProblem, QPBackend, QPResult, make_backend
+
+LEADER_POSE = ("x_l", "y_l", "theta_l")
+LEADER_VELOCITY = ("vx_l", "vy_l", "omega_l")
+FOLLOWER_POSE = ("x_f", "y_f", "theta_f")
+W_D = names("w_d", 4)
+W_D_DOT = names("w_d_dot", 4)
+U = names("u", 3)
+DU = names("du", 3)
+FORMATION = ("lx", "ly", "theta_e")
+QP_INFO = ("qp_status", "qp_iterations", "qp_solve_time")
+
+
+def backend_from_params(params: MPCParams) -> QPBackend:
+    """The QP back end named by ``params.qp`` with the tolerances of ``params``."""
+    if params.qp == "osqp":
+        return make_backend("osqp", eps_abs=params.eps_abs, eps_rel=params.eps_rel, max_iter=params.max_iter,
+                            rho=params.rho)
+    if params.qp == "dnn":
+        return make_backend("dnn", step=params.dnn_step, delay=params.dnn_delay, tol=params.dnn_tol,
+                            max_iter=params.dnn_max_iter, kappa_max=params.dnn_kappa_max)
+    return make_backend("cvxpy")
+
+
+def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_velocity: np.ndarray,
+                  n_followers: int = 1) -> MPCProblem:
+    """The QP data of Eqs. (18)-(23) at one instant for ``n_followers`` stacked followers (17)."""
+    A = linear_model(leader_velocity) if n_followers == 1 else stacked_linear_model(leader_velocity, n_followers)
+    A_d, B_d = discretize(A, params.Ts)
+    tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
+    return MPCProblem(
+        A_d=A_d, B_d=B_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float),
+        x_ref=tile(params.offset), Np=params.Np,
+        q=np.full(NX * n_followers, params.q), p=np.full(NX * n_followers, params.p),
+        u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(params.x_min), x_max=tile(params.x_max),
+    )
+
+
+class FormationMPC(Block):
+    """One follower's MPC, sampled every ``Ts``.
+
+    At each call (time t, ``dt`` must equal ``Ts``) it measures ``x = [lx, ly, theta_e]`` by (14), solves
+    the QP (24) with the model (16)-(18) of the leader's body velocity, applies the first increment
+    ``u(k) = u(k-1) + du(k)`` and holds, until the next call, the desired wheel speeds
+    ``w_d = J+ (v_l + u)`` and ``w_d_dot = (w_d(k) - w_d(k-1)) / Ts`` (adopted; ``zero`` optional).
+
+    State: ``u_prev`` = u(k-1), ``w_d_prev``, ``has_prev`` and the QP warm start ``primal``/``dual``.
+    A failed QP uses the fallback du = 0 and reports ``qp_status = 2`` (see :mod:`mwmr_blocks.qp`).
+    ``qp_solve_time`` is wall-clock time, the only output that is not a function of the state.
+    """
+
+    inputs = LEADER_POSE + LEADER_VELOCITY + FOLLOWER_POSE
+    outputs = W_D + W_D_DOT + U + DU + FORMATION + QP_INFO
+
+    #: Relative tolerance on ``dt == Ts``.
+    DT_RTOL = 1e-9
+
+    def __init__(self, params: MPCParams | None = None, robot: RobotParams | None = None,
+                 backend: QPBackend | None = None):
+        self.params = params or MPCParams()
+        self.robot = robot or RobotParams()
+        self.backend = backend or backend_from_params(self.params)
+        self.J_pinv = jacobian_pinv(self.robot)
+        self.last_result: QPResult | None = None
+
+    def initial_state(self) -> State:
+        return {
+            "u_prev": np.zeros(3),
+            "w_d_prev": np.zeros(4),
+            "has_prev": np.array(0.0),
+            "primal": np.zeros(0),
+            "dual": np.zeros(0),
+            "held": np.zeros(len(self.outputs)),
+        }
+
+    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
+        return dict(zip(self.outputs, state["held"].tolist()))
+
+    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
+        self._check_step(inputs, dt)
+        Ts = self.params.Ts
+        if not math.isclose(dt, Ts, rel_tol=self.DT_RTOL):
+            raise ValueError(f"step size dt = {dt!r} is invalid: the MPC must be called every Ts = {Ts!r} s")
+        v_l = vector(inputs, LEADER_VELOCITY)
+        x = relative_state(vector(inputs, LEADER_POSE), vector(inputs, FOLLOWER_POSE))
+        problem = build_problem(self.params, x, state["u_prev"], v_l)
+        result = self.backend.solve(problem, state["primal"], state["dual"])
+        self.last_result = result
+        du = result.du[:3]
+        u = state["u_prev"] + du
+        w_d = self.J_pinv @ (v_l + u)
+        if self.params.wd_dot == "backward" and state["has_prev"] > 0:
+            w_d_dot = (w_d - state["w_d_prev"]) / Ts
+        else:
+            w_d_dot = np.zeros(4)
+        out: dict = {}
+        scatter(out, W_D, w_d)
+        scatter(out, W_D_DOT, w_d_dot)
+        scatter(out, U, u)
+        scatter(out, DU, du)
+        scatter(out, FORMATION, x)
+        out["qp_status"] = float(result.status)
+        out["qp_iterations"] = float(result.iterations)
+        out["qp_solve_time"] = float(result.solve_time)
+        # a failed solve does not seed the next warm start
+        primal = result.primal if result.ok else np.zeros(0)
+        dual = result.dual if result.ok else np.zeros(0)
+        new = {
+            "u_prev": u,
+            "w_d_prev": w_d,
+            "has_prev": np.array(1.0),
+            "primal": np.asarray(primal, dtype=float),
+            "dual": np.asarray(dual, dtype=float),
+            "held": np.array([out[k] for k in self.outputs]),
+        }
+        return new, out
+
+
+class StackedFormationMPC:
+    """The centralised MPC of Eq. (17): one QP over all n followers of one leader.
+
+    Used to show that it equals n per-follower :class:`FormationMPC` problems (the stacked problem is
+    separable: block-diagonal model, diagonal weights, per-follower bounds)."""
+
+    def __init__(self, n_followers: int, params: MPCParams | None = None, backend: QPBackend | None = None):
+        if n_followers < 1:
+            raise ValueError(f"n_followers = {n_followers!r} is invalid: must be at least 1")
+        self.n = n_followers
+        self.params = params or MPCParams()
+        self.backend = backend or backend_from_params(self.params)
+
+    def solve(self, leader_pose: np.ndarray, leader_velocity: np.ndarray,
+              follower_poses: Sequence[np.ndarray], u_prev: np.ndarray) -> QPResult:
+        """Solve the stacked QP; ``u_prev`` is (n, 3).  Returns the result with ``du`` ordered
+        ``[du(k) of followers 1..n; du(k+1) of followers 1..n; ...]``."""
+        if len(follower_poses) != self.n:
+            raise ValueError(f"follower_poses has {len(follower_poses)} entries, expected {self.n}")
+        x = np.concatenate([relative_state(leader_pose, pose) for pose in follower_poses])
+        problem = build_problem(self.params, x, np.asarray(u_prev, dtype=float).reshape(-1), leader_velocity, self.n)
+        return self.backend.solve(problem, np.zeros(0), np.zeros(0))

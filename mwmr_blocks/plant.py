@@ -1,0 +1,82 @@
+"""One Mecanum robot as a plant: wheel dynamics (29)-(30) and world kinematics (4)."""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from .block import Block, State, names, scatter, vector
+from .dynamics import Disturbance, WheelModel, integrate, saturate
+from .kinematics import jacobian, world_velocity
+from .params import DisturbanceParams, PlantParams, RobotParams
+
+POSE = ("x", "y", "theta")
+BODY_VELOCITY = ("vx", "vy", "omega")
+WHEELS = names("w", 4)
+TORQUES = names("tau", 4)
+DISTURBANCES = names("f", 4)
+APPLIED = names("tau_sat", 4)
+
+
+class Plant(Block):
+    """Robot with state ``[x, y, theta, w1..w4]`` driven by the wheel torques.
+
+    ``w_dot = M^-1 sat(tau) - M^-1 H w + f_dis(t)`` (29) with the *true* parameters ``robot``,
+    ``[x_dot, y_dot, theta_dot] = Rot(theta) J w`` (4).  The torque input is held over the step and
+    saturated (30); both equations are integrated together with ``params.method`` in
+    ``params.substeps`` sub-steps.
+
+    Inputs ``tau1..tau4`` (N m); outputs pose, body velocity ``J w``, wheel speeds, the true
+    disturbance ``f1..f4`` at the output time and the applied torques ``sat(tau)`` of the last step.
+    """
+
+    inputs = TORQUES
+    outputs = POSE + BODY_VELOCITY + WHEELS + DISTURBANCES + APPLIED
+
+    def __init__(
+        self,
+        robot: RobotParams | None = None,
+        params: PlantParams | None = None,
+        disturbance: DisturbanceParams | None = None,
+    ):
+        self.robot = robot or RobotParams()
+        self.params = params or PlantParams()
+        self.disturbance = Disturbance(disturbance or DisturbanceParams())
+        self.model = WheelModel(self.robot)
+        self.J = jacobian(self.robot)
+
+    def derivative(self, t: float, z: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29)."""
+        theta, w = z[2], z[3:]
+        pose_dot = world_velocity(theta, self.J @ w)
+        w_dot = self.model.acceleration(w, tau, self.disturbance(t))
+        return np.concatenate((pose_dot, w_dot))
+
+    def initial_state(self) -> State:
+        p = self.params
+        return {
+            "z": np.array([p.x0, p.y0, p.theta0, *p.w0], dtype=float),
+            "tau_sat": np.zeros(4),
+        }
+
+    def _outputs(self, t: float, z: np.ndarray, tau_sat: np.ndarray) -> dict:
+        out: dict = {}
+        scatter(out, POSE, z[:3])
+        scatter(out, BODY_VELOCITY, self.J @ z[3:])
+        scatter(out, WHEELS, z[3:])
+        scatter(out, DISTURBANCES, self.disturbance(t))
+        scatter(out, APPLIED, tau_sat)
+        return out
+
+    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
+        return self._outputs(t, state["z"], state["tau_sat"])
+
+    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
+        self._check_step(inputs, dt)
+        tau = vector(inputs, TORQUES)
+        z = integrate(lambda s, z: self.derivative(s, z, tau), t, state["z"], dt,
+                      self.params.method, self.params.substeps)
+        tau_sat = saturate(tau, self.robot.tau_max)
+        new = {"z": z, "tau_sat": tau_sat}
+        return new, self._outputs(t + dt, z, tau_sat)

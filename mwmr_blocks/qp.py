@@ -1,0 +1,432 @@
+"""The MPC's quadratic programme, Eqs. (18)-(28), and its solver back ends.
+
+One :class:`MPCProblem` describes the optimisation of one sampling instant: the model
+``x(j+1) = A_d x(j) + B_d u(j)`` frozen at step k (adopted reading of (19)-(22)), the increments
+``u(j) = u(j-1) + du(j)``, the cost (23) and the bounds (20).  It holds one follower (3 states) or the
+stacked problem (17) of n followers (3n states); nothing here depends on that.
+
+Back ends share one interface, :meth:`QPBackend.solve`, chosen by name with :func:`make_backend`:
+
+- ``osqp``: the condensed QP (24), set up once with a fixed sparsity pattern, updated per step,
+  warm-started from the caller's state, its status always checked;
+- ``dnn``: the paper's delayed projection neural network (25)-(28) integrated in fictitious time;
+- ``cvxpy``: the reference, written from the cost (23) and constraints (20) with ``cp.Variable`` over
+  states, inputs and increments, without the condensed matrices, so that it checks the assembly too.
+
+A failed solve never raises: it returns a :class:`QPResult` with ``ok = False``, its status text and the
+documented fallback ``du = 0`` (hold the previous input, which satisfied every input bound).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import sparse
+
+#: Status codes reported by every back end (and by the FormationMPC output ``qp_status``).
+STATUS_SOLVED = 0
+STATUS_INACCURATE = 1
+STATUS_FAILED = 2
+
+
+@dataclass(frozen=True)
+class MPCProblem:
+    """Data of one MPC optimisation, Eqs. (18)-(23).
+
+    Weights are diagonals (Q = diag(q), P = diag(p)); bounds are per component and may be ``inf``."""
+
+    A_d: np.ndarray
+    B_d: np.ndarray
+    x0: np.ndarray
+    u_prev: np.ndarray
+    x_ref: np.ndarray
+    Np: int
+    q: np.ndarray
+    p: np.ndarray
+    u_max: np.ndarray
+    du_max: np.ndarray
+    x_min: np.ndarray
+    x_max: np.ndarray
+
+    @property
+    def nx(self) -> int:
+        return self.A_d.shape[0]
+
+    @property
+    def nu(self) -> int:
+        return self.B_d.shape[1]
+
+    @property
+    def n_var(self) -> int:
+        return self.nu * self.Np
+
+    @property
+    def has_state_bounds(self) -> bool:
+        return bool(np.isfinite(self.x_min).any() or np.isfinite(self.x_max).any())
+
+
+@dataclass(frozen=True)
+class QPResult:
+    """Outcome of one solve.  ``du`` is the optimal increment sequence (or the fallback zeros)."""
+
+    du: np.ndarray
+    status: int
+    status_text: str
+    iterations: int
+    solve_time: float
+    primal: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    dual: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def ok(self) -> bool:
+        return self.status != STATUS_FAILED
+
+
+# ------------------------------------------------------------------------------------------------
+def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Condensed prediction of Eqs. (19)-(22): ``X = x_free + Phi dU`` with
+    ``X = [x(k+1); ...; x(k+Np)]`` and ``dU = [du(k); ...; du(k+Np-1)]``.
+
+    ``x_free`` is the response to ``dU = 0`` (input held at ``u(k-1)``)."""
+    A, B, Np, nx, nu = problem.A_d, problem.B_d, problem.Np, problem.nx, problem.nu
+    Phi = np.zeros((Np * nx, Np * nu))
+    x_free = np.zeros(Np * nx)
+    phi, x = np.zeros((nx, Np * nu)), problem.x0
+    Bu_prev = B @ problem.u_prev
+    for j in range(Np):
+        x = A @ x + Bu_prev
+        select = np.zeros((nu, Np * nu))
+        select[:, : (j + 1) * nu] = np.tile(np.eye(nu), j + 1)
+        phi = A @ phi + B @ select
+        Phi[j * nx:(j + 1) * nx] = phi
+        x_free[j * nx:(j + 1) * nx] = x
+    return x_free, Phi
+
+
+def cumulative_matrix(nu: int, Np: int) -> np.ndarray:
+    """T with ``[u(k); ...; u(k+Np-1)] = 1 u(k-1) + T dU`` (the paper's E-tilde)."""
+    return np.kron(np.tril(np.ones((Np, Np))), np.eye(nu))
+
+
+def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. (24): ``Y = 2 (Phi' Qbar Phi + Pbar)``, ``gamma = 2 Phi' Qbar (x_free - X_ref)``.
+
+    Returns ``(Y, gamma, x_free, Phi)``."""
+    x_free, Phi = prediction(problem)
+    qbar = np.tile(problem.q, problem.Np)
+    pbar = np.tile(problem.p, problem.Np)
+    X_ref = np.tile(problem.x_ref, problem.Np)
+    QPhi = qbar[:, None] * Phi
+    Y = 2.0 * (Phi.T @ QPhi + np.diag(pbar))
+    gamma = 2.0 * QPhi.T @ (x_free - X_ref)
+    return Y, gamma, x_free, Phi
+
+
+def inequality_rows(problem: MPCProblem, x_free: np.ndarray, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Constraints (20) other than the increment box, as two-sided rows ``lo <= C dU <= hi``:
+    input bounds through T, then state bounds through Phi (rows kept only when state bounds exist)."""
+    Np = problem.Np
+    T = cumulative_matrix(problem.nu, Np)
+    u_prev = np.tile(problem.u_prev, Np)
+    u_max = np.tile(problem.u_max, Np)
+    rows, lo, hi = [T], [-u_max - u_prev], [u_max - u_prev]
+    if problem.has_state_bounds:
+        rows.append(Phi)
+        lo.append(np.tile(problem.x_min, Np) - x_free)
+        hi.append(np.tile(problem.x_max, Np) - x_free)
+    return np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
+
+
+def objective(problem: MPCProblem, du: np.ndarray) -> float:
+    """The cost (23) of an increment sequence, by simulating the model (independent of the condensing)."""
+    x, u, cost = problem.x0, problem.u_prev, 0.0
+    for j in range(problem.Np):
+        d = du[j * problem.nu:(j + 1) * problem.nu]
+        u = u + d
+        x = problem.A_d @ x + problem.B_d @ u
+        cost += float(np.sum(problem.q * (x - problem.x_ref) ** 2) + np.sum(problem.p * d**2))
+    return cost
+
+
+def fallback(problem: MPCProblem, status_text: str, iterations: int, solve_time: float) -> QPResult:
+    """The documented fallback of a failed solve: ``du = 0``, i.e. hold ``u(k-1)``."""
+    return QPResult(np.zeros(problem.n_var), STATUS_FAILED, status_text, iterations, solve_time)
+
+
+def _finite(v: np.ndarray) -> bool:
+    return bool(np.all(np.isfinite(v)))
+
+
+class QPBackend:
+    """Interface: ``solve(problem, primal0, dual0) -> QPResult``.
+
+    ``primal0``/``dual0`` are the warm start (from the caller's state; empty arrays for none).  A back end
+    may cache solver objects, but its answer depends only on its arguments."""
+
+    name = ""
+
+    def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
+        raise NotImplementedError  # pragma: no cover - interface
+
+
+# ------------------------------------------------------------------------------------------------
+def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row indices, column indices and indptr of a fixed CSC pattern (column-major order)."""
+    cols, rows = np.nonzero(mask.T)
+    indptr = np.concatenate(([0], np.cumsum(mask.sum(axis=0))))
+    return rows, cols, indptr
+
+
+#: Iterations between OSQP's rho adaptations (fixed for reproducibility).
+OSQP_RHO_INTERVAL = 25
+
+
+class OSQPBackend(QPBackend):
+    """OSQP on the condensed QP (24): ``min 1/2 dU' Y dU + gamma' dU`` s.t. the increment box, the input
+    bounds and (optionally) state bounds, as ``l <= [I; T; Phi] dU <= u``.
+
+    Set up once on a canonical problem with a dense pattern that fixes the sparsity; every solve updates
+    all of ``Px``, ``Ax``, ``q``, ``l``, ``u``, resets rho, warm-starts from the given primal/dual and
+    checks the status."""
+
+    name = "osqp"
+
+    def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 1e-10, max_iter: int = 20000, rho: float = 0.1):
+        # adaptive_rho_interval is fixed: OSQP's default (0) derives it from measured setup time, which would
+        # make the iterates depend on the machine's load.  Data scaling is off: OSQP re-scales its stored
+        # data from the previous scaling on every update, so the iterates would depend on the history of
+        # problems and a restored state would not rerun bit for bit (measured: 1e-13 differences); these
+        # QPs are small and well conditioned without it.  Polishing is off: it prints to stdout from C
+        # whenever no constraint is active, and the tight tolerances make it unnecessary.
+        self.settings = dict(eps_abs=eps_abs, eps_rel=eps_rel, max_iter=max_iter, rho=rho, polishing=False,
+                             verbose=False, warm_starting=True, adaptive_rho_interval=OSQP_RHO_INTERVAL,
+                             scaling=0)
+        self.rho = rho
+        self._solver = None
+        self._key = None
+
+    def _setup(self, problem: MPCProblem) -> None:
+        import osqp
+
+        n = problem.n_var
+        self._P_rows, self._P_cols, P_ptr = _pattern(np.triu(np.ones((n, n), dtype=bool)))
+        C_mask = np.vstack([np.eye(n, dtype=bool), cumulative_matrix(problem.nu, problem.Np) != 0])
+        if problem.has_state_bounds:
+            C_mask = np.vstack([C_mask, np.kron(np.tril(np.ones((problem.Np, problem.Np))),
+                                                np.ones((problem.nx, problem.nu))) != 0])
+        self._A_rows, self._A_cols, A_ptr = _pattern(C_mask)
+        m = C_mask.shape[0]
+        # canonical problem: identity model, every entry of the pattern present
+        Y0 = np.eye(n) + np.triu(np.ones((n, n))) * 1e-3
+        P = sparse.csc_matrix((Y0[self._P_rows, self._P_cols], self._P_rows, P_ptr), shape=(n, n))
+        A = sparse.csc_matrix((np.ones(len(self._A_rows)), self._A_rows, A_ptr), shape=(m, n))
+        self._solver = osqp.OSQP()
+        self._solver.setup(P=P, q=np.zeros(n), A=A, l=-np.ones(m), u=np.ones(m), **self.settings)
+        self._key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+
+    def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
+        start = time.perf_counter()
+        key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+        if self._solver is None or key != self._key:
+            self._setup(problem)
+        Y, gamma, x_free, Phi = condensed_cost(problem)
+        C, lo, hi = inequality_rows(problem, x_free, Phi)
+        n = problem.n_var
+        du_max = np.tile(problem.du_max, problem.Np)
+        A_full = np.vstack([np.eye(n), C])
+        l = np.concatenate([-du_max, lo])
+        u = np.concatenate([du_max, hi])
+        s = self._solver
+        # every value is passed on every solve, Ax included although it only changes with state bounds:
+        # OSQP re-scales its stored data on each update, and data left in place would drift by round-off
+        # from one solve to the next, so that a restored state would not rerun bit for bit.
+        s.update(Px=Y[self._P_rows, self._P_cols], q=gamma, l=l, u=u, Ax=A_full[self._A_rows, self._A_cols])
+        s.update_settings(rho=self.rho)
+        m = A_full.shape[0]
+        x0 = primal0 if primal0.shape == (n,) else np.zeros(n)
+        y0 = dual0 if dual0.shape == (m,) else np.zeros(m)
+        s.warm_start(x=x0, y=y0)
+        res = s.solve(raise_error=False)
+        elapsed = time.perf_counter() - start
+        status_val = int(res.info.status_val)
+        text = str(res.info.status)
+        x = np.array(res.x, dtype=float, copy=True)
+        y = np.array(res.y, dtype=float, copy=True)
+        iters = int(res.info.iter)
+        if status_val == 1 and _finite(x):
+            return QPResult(x, STATUS_SOLVED, text, iters, elapsed, x, y)
+        if status_val == 2 and _finite(x):
+            return QPResult(x, STATUS_INACCURATE, text, iters, elapsed, x, y)
+        return fallback(problem, f"osqp: {text}", iters, elapsed)
+
+
+# ------------------------------------------------------------------------------------------------
+class DNNBackend(QPBackend):
+    """The paper's delayed projection neural network, Eqs. (25)-(28).
+
+    ``mu = [dU; kappa]``, ``G = [[Y, S'], [-S, 0]]``, ``p = [gamma; psi]`` (adopted: ``+psi``, the sign the
+    KKT point of ``S dU <= psi`` needs), ``P_Phi`` = clipping to ``[mu_min, mu_max]`` with the increment box
+    on dU and ``kappa in [0, kappa_max]``.  The network
+
+        mu_dot = -2 mu + P_Phi(mu - D (G mu + p)) + mu(t - eps)
+
+    is integrated by explicit Euler in fictitious time with step ``step`` and the delay ``eps`` equal to
+    ``delay`` Euler steps (history before the start: the initial value), warm-started from the last
+    solution, and stops when the fixed-point residual ``|mu - P_Phi(mu - D (G mu + p))|_inf`` of (25) is
+    below ``tol``.  Adopted: the scalar alpha of the paper is replaced by the diagonal ``D`` with
+    ``D_i = 1/Y_ii`` on the primal rows and ``D_j = 1/(S_j Y^-1 S_j')`` on the multiplier rows; a positive
+    diagonal leaves the equilibrium (the QP's KKT point) unchanged."""
+
+    name = "dnn"
+
+    def __init__(self, step: float = 0.4, delay: int = 1, tol: float = 1e-11, max_iter: int = 200000,
+                 kappa_max: float = 1e8):
+        self.step, self.delay, self.tol, self.max_iter, self.kappa_max = step, delay, tol, max_iter, kappa_max
+
+    def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
+        start = time.perf_counter()
+        Y, gamma, x_free, Phi = condensed_cost(problem)
+        C, lo, hi = inequality_rows(problem, x_free, Phi)
+        # one-sided rows S dU <= psi, keeping only finite bounds
+        S = np.vstack([C, -C])
+        psi = np.concatenate([hi, -lo])
+        keep = np.isfinite(psi)
+        S, psi = S[keep], psi[keep]
+        n, m = problem.n_var, S.shape[0]
+        G = np.block([[Y, S.T], [-S, np.zeros((m, m))]])
+        p = np.concatenate([gamma, psi])
+        du_max = np.tile(problem.du_max, problem.Np)
+        mu_min = np.concatenate([-du_max, np.zeros(m)])
+        mu_max = np.concatenate([du_max, np.full(m, self.kappa_max)])
+        Y_inv = np.linalg.inv(Y)
+        D = np.concatenate([1.0 / np.diag(Y), 1.0 / np.einsum("ij,jk,ik->i", S, Y_inv, S)])
+        mu = np.concatenate([primal0 if primal0.shape == (n,) else np.zeros(n),
+                             dual0 if dual0.shape == (m,) else np.zeros(m)])
+        mu = np.clip(mu, mu_min, mu_max)
+        history = [mu] * (self.delay + 1)  # history[0] = mu(t - eps), history[-1] = mu(t)
+        h = self.step
+        residual = math.inf
+        for it in range(1, self.max_iter + 1):
+            projected = np.clip(mu - D * (G @ mu + p), mu_min, mu_max)
+            residual = float(np.max(np.abs(mu - projected))) if mu.size else 0.0
+            if residual < self.tol:
+                break
+            delayed = history[0]
+            mu = mu + h * (-2.0 * mu + projected + delayed)
+            history = history[1:] + [mu]
+        else:
+            elapsed = time.perf_counter() - start
+            return fallback(problem, f"dnn: residual {residual:.3g} above tol {self.tol:g} after {it} iterations",
+                            it, elapsed)
+        elapsed = time.perf_counter() - start
+        if not _finite(mu):
+            return fallback(problem, "dnn: non-finite state", it, elapsed)
+        return QPResult(mu[:n].copy(), STATUS_SOLVED, "solved", it, elapsed, mu[:n].copy(), mu[n:].copy())
+
+
+# ------------------------------------------------------------------------------------------------
+class CVXPYBackend(QPBackend):
+    """Reference solution with cvxpy, written from the cost (23) and the constraints (20) directly:
+    variables ``x(k..k+Np)``, ``u(k..k+Np-1)``, ``du(k..k+Np-1)``, equality constraints of the model (18)
+    and of the increments, bounds on u, du and x.  None of the condensed matrices is used.
+
+    The problem is built once per shape with cvxpy Parameters (A_d, B_d, x0, u(k-1), x_d, bounds) and solved
+    with ``solver`` (Clarabel by default)."""
+
+    name = "cvxpy"
+
+    def __init__(self, solver: str = "CLARABEL", **solver_options):
+        self.solver = solver
+        defaults = REFERENCE_OPTIONS.get(solver, {})
+        self.solver_options = {**defaults, **solver_options}
+        self._cache: dict = {}
+
+    def _build(self, problem: MPCProblem):
+        import cvxpy as cp
+
+        nx, nu, Np = problem.nx, problem.nu, problem.Np
+        par = dict(
+            A=cp.Parameter((nx, nx)), B=cp.Parameter((nx, nu)), x0=cp.Parameter(nx), u_prev=cp.Parameter(nu),
+            u_max=cp.Parameter(nu, nonneg=True), du_max=cp.Parameter(nu, nonneg=True),
+            sq=cp.Parameter(nx, nonneg=True), sp=cp.Parameter(nu, nonneg=True), sq_x_ref=cp.Parameter(nx),
+        )
+        x = cp.Variable((Np + 1, nx))
+        u = cp.Variable((Np, nu))
+        du = cp.Variable((Np, nu))
+        cons = [x[0] == par["x0"]]
+        cost = 0
+        for j in range(Np):
+            u_before = par["u_prev"] if j == 0 else u[j - 1]
+            cons += [
+                u[j] == u_before + du[j],
+                x[j + 1] == par["A"] @ x[j] + par["B"] @ u[j],
+                cp.abs(u[j]) <= par["u_max"],
+                cp.abs(du[j]) <= par["du_max"],
+            ]
+            # |x - x_d|^2_Q + |du|^2_P, Q = diag(q), P = diag(p), written through sqrt weights
+            # (sqrt(q) * x_d is its own parameter so that the problem stays DPP)
+            cost += cp.sum_squares(cp.multiply(par["sq"], x[j + 1]) - par["sq_x_ref"])
+            cost += cp.sum_squares(cp.multiply(par["sp"], du[j]))
+        if problem.has_state_bounds:
+            for j in range(1, Np + 1):
+                for i in range(nx):
+                    if np.isfinite(problem.x_min[i]):
+                        cons.append(x[j, i] >= problem.x_min[i])
+                    if np.isfinite(problem.x_max[i]):
+                        cons.append(x[j, i] <= problem.x_max[i])
+        prob = cp.Problem(cp.Minimize(cost), cons)
+        return prob, par, du
+
+    def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
+        import cvxpy as cp
+
+        start = time.perf_counter()
+        key = (problem.nx, problem.nu, problem.Np, tuple(problem.x_min), tuple(problem.x_max))
+        if key not in self._cache:
+            self._cache[key] = self._build(problem)
+        prob, par, du = self._cache[key]
+        par["A"].value, par["B"].value = problem.A_d, problem.B_d
+        par["x0"].value, par["u_prev"].value = problem.x0, problem.u_prev
+        # an infinite bound is a bound no value reaches; cvxpy parameters must be finite
+        par["u_max"].value = np.minimum(problem.u_max, _BIG)
+        par["du_max"].value = np.minimum(problem.du_max, _BIG)
+        par["sq"].value, par["sp"].value = np.sqrt(problem.q), np.sqrt(problem.p)
+        par["sq_x_ref"].value = np.sqrt(problem.q) * problem.x_ref
+        try:
+            prob.solve(solver=self.solver, **self.solver_options)
+        except cp.error.SolverError as exc:
+            return fallback(problem, f"cvxpy: {exc}", 0, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        iters = int(prob.solver_stats.num_iters or 0) if prob.solver_stats is not None else 0
+        value = du.value
+        if prob.status in ("optimal", "optimal_inaccurate") and value is not None and _finite(value):
+            code = STATUS_SOLVED if prob.status == "optimal" else STATUS_INACCURATE
+            flat = np.asarray(value, dtype=float).reshape(-1)
+            return QPResult(flat, code, prob.status, iters, elapsed, flat.copy())
+        return fallback(problem, f"cvxpy: {prob.status}", iters, elapsed)
+
+
+#: Tight tolerances of the reference solvers (the defaults stop near 1e-8 relative).
+REFERENCE_OPTIONS = {
+    "CLARABEL": dict(tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12, tol_ktratio=1e-10),
+    "OSQP": dict(eps_abs=1e-10, eps_rel=1e-10, max_iter=100000, polish=True),
+}
+
+#: Stand-in for an infinite bound in the cvxpy reference (far beyond any reachable value).
+_BIG = 1e12
+
+BACKENDS = ("osqp", "dnn", "cvxpy")
+
+
+def make_backend(name: str, **options) -> QPBackend:
+    """The QP back end called ``name`` (one of :data:`BACKENDS`)."""
+    if name == "osqp":
+        return OSQPBackend(**options)
+    if name == "dnn":
+        return DNNBackend(**options)
+    if name == "cvxpy":
+        return CVXPYBackend(**options)
+    raise ValueError(f"qp = {name!r} is invalid: must be one of {', '.join(BACKENDS)}")

@@ -1,0 +1,93 @@
+"""The block protocol: all memory in the state, so a restored state reruns bit for bit."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mwmr_blocks import (ControllerParams, FormationMPC, Leader, MPCParams, Plant, WheelController,
+                         state_from_json, state_to_json)
+from mwmr_blocks.qp import STATUS_SOLVED
+
+
+def _random_inputs(block, rng, k):
+    base = {"x_l": 0.04 * k, "y_l": 0.0, "theta_l": 0.0, "vx_l": 0.04375, "vy_l": 0.03, "omega_l": 0.0,
+            "x_f": -0.2 + 0.04 * k, "y_f": 0.01 * k, "theta_f": 0.001}
+    out = {}
+    for name in block.inputs:
+        out[name] = base.get(name, 0.0) + rng.normal(scale=0.05)
+    return out
+
+
+BLOCKS = [
+    ("plant", lambda: Plant(), 0.01),
+    ("leader", lambda: Leader(), 0.01),
+    ("mpc-osqp", lambda: FormationMPC(MPCParams(qp="osqp")), 0.1),
+    ("mpc-dnn", lambda: FormationMPC(MPCParams(qp="dnn")), 0.1),
+    ("eso-asmc", lambda: WheelController(ControllerParams(controller="eso-asmc")), 0.01),
+    ("smc", lambda: WheelController(ControllerParams(controller="smc")), 0.01),
+    ("ratsmc", lambda: WheelController(ControllerParams(controller="ratsmc")), 0.01),
+]
+
+
+def _run(block, state, inputs_seq, t0, dt):
+    outs = []
+    for k, inputs in enumerate(inputs_seq):
+        state, out = block.step(t0 + k * dt, state, inputs, dt)
+        outs.append({key: v for key, v in out.items() if key != "qp_solve_time"})
+    return state, outs
+
+
+@pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])
+def test_restore_reruns_bit_identical(name, make, dt):
+    rng = np.random.default_rng(7)
+    block = make()
+    seq = [_random_inputs(block, rng, k) for k in range(60)]
+    state, _ = _run(block, block.initial_state(), seq[:20], 0.0, dt)
+    saved = json.dumps(state_to_json(state))
+    _, first = _run(block, state, seq[20:], 20 * dt, dt)
+    # restore into a fresh instance through JSON: no hidden memory may survive
+    fresh = make()
+    _, second = _run(fresh, state_from_json(json.loads(saved)), seq[20:], 20 * dt, dt)
+    assert first == second
+
+
+def test_step_does_not_mutate_its_input_state():
+    block = WheelController()
+    s0 = block.initial_state()
+    snapshot = {k: v.copy() for k, v in s0.items()}
+    block.step(0.0, s0, {n: 0.1 for n in block.inputs}, 0.01)
+    for k in snapshot:
+        np.testing.assert_array_equal(s0[k], snapshot[k])
+
+
+@pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])
+def test_non_finite_input_named(name, make, dt):
+    block = make()
+    if not block.inputs:
+        pytest.skip("no inputs")
+    inputs = {n: 0.0 for n in block.inputs}
+    bad = block.inputs[-1]
+    inputs[bad] = float("nan")
+    with pytest.raises(ValueError, match=bad):
+        block.step(0.0, block.initial_state(), inputs, dt)
+
+
+def test_mpc_rejects_wrong_period():
+    mpc = FormationMPC()
+    with pytest.raises(ValueError, match="dt = 0.01"):
+        mpc.step(0.0, mpc.initial_state(), {n: 0.0 for n in mpc.inputs}, 0.01)
+
+
+def test_mpc_first_step_of_paper_scenario():
+    mpc = FormationMPC()
+    inputs = dict(x_l=0.0, y_l=0.0, theta_l=0.0, vx_l=0.04375, vy_l=0.03125, omega_l=0.0,
+                  x_f=-0.2, y_f=0.0, theta_f=0.0)
+    _, out = mpc.step(0.0, mpc.initial_state(), inputs, 0.1)
+    assert out["qp_status"] == STATUS_SOLVED
+    # far from the offset (lx = -0.2, ly = 0 against 0, 0.2): both increments hit their bound
+    assert out["du1"] == pytest.approx(0.02, abs=1e-9)
+    assert out["du2"] == pytest.approx(0.02, abs=1e-9)
+    w_d = np.array([out[f"w_d{i}"] for i in range(1, 5)])
+    assert abs(w_d[0] + w_d[1] - w_d[2] - w_d[3]) < 1e-12
+    assert out["lx"] == pytest.approx(-0.2) and out["ly"] == pytest.approx(0.0)
