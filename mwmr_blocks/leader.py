@@ -18,7 +18,7 @@ BodyProfile = Callable[[float], np.ndarray]
 class Leader(Block):
     """Kinematic leader (adopted: it follows its reference exactly).
 
-    ``kind='paper'``: wheel speeds (47), ``w1 = w4 = a - b cos(omega t)``, ``w2 = w3 = a + b cos(omega t)``,
+    ``kind='paper'``: wheel speeds (47), ``w1 = w4 = a - b cos(omega_ref t)``, ``w2 = w3 = a + b cos(omega_ref t)``,
     body velocity ``v = J w`` (1).  ``kind='body-velocity'``: ``v(t) = v0 + v_amp cos(v_omega t + v_phase)``
     and ``w = J+ v`` (2); a Python callable ``profile(t) -> v`` may replace the formula.
     The pose integrates (4).  No inputs; outputs pose, body velocity and wheel speeds at the output time.
@@ -38,7 +38,7 @@ class Leader(Block):
     def wheel_speeds(self, t: float) -> np.ndarray:
         p = self.params
         if p.kind == "paper" and self.profile is None:
-            c = p.b * np.cos(p.omega * t)
+            c = p.b * np.cos(p.omega_ref * t)
             return np.array([p.a - c, p.a + c, p.a + c, p.a - c])
         return self.J_pinv @ self.body_velocity(t)
 

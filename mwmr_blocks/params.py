@@ -72,6 +72,17 @@ def _range_text(meta: dict) -> str:
     return f"{kind} in {left}{lo:g}, {hi:g}{right}"
 
 
+class ParameterError(ValueError):
+    """A parameter value out of its allowed range; ``field`` names the dataclass field and ``index`` the
+    element of a vector field (None for a scalar or the vector as a whole)."""
+
+    def __init__(self, message: str, field: str, value: Any, index: int | None = None):
+        super().__init__(message)
+        self.field = field
+        self.value = value
+        self.index = index
+
+
 class Params:
     """Base of every parameter set: validates each field from its metadata on construction."""
 
@@ -93,10 +104,12 @@ class Params:
 
     # -- helpers ---------------------------------------------------------------------------------
     def _fail(self, name: str, value: Any, allowed: str) -> None:
-        meta = {f.name: f.metadata for f in fields(self)}.get(name, {})
+        base, _, rest = name.partition("[")
+        index = int(rest.rstrip("]")) if rest else None
+        meta = {f.name: f.metadata for f in fields(self)}.get(base, {})
         unit = f" [{meta['unit']}]" if meta.get("unit") else ""
-        raise ValueError(
-            f"{type(self).__name__}.{name} = {value!r}{unit} is invalid: must be {allowed}"
+        raise ParameterError(
+            f"{type(self).__name__}.{name} = {value!r}{unit} is invalid: must be {allowed}", base, value, index
         )
 
     def _check_scalar(self, name: str, value: Any, meta: dict) -> Any:
@@ -208,14 +221,14 @@ class PlantParams(Params):
 
 @dataclass(frozen=True)
 class LeaderParams(Params):
-    """Leader reference.  ``paper``: wheel speeds (47) ``w1 = w4 = a - b cos(omega t)``,
-    ``w2 = w3 = a + b cos(omega t)``; ``body-velocity``: ``v(t) = v0 + v_amp cos(v_omega t + v_phase)``
+    """Leader reference.  ``paper``: wheel speeds (47) ``w1 = w4 = a - b cos(omega_ref t)``,
+    ``w2 = w3 = a + b cos(omega_ref t)``; ``body-velocity``: ``v(t) = v0 + v_amp cos(v_omega t + v_phase)``
     per component (vx, vy, omega_z).  The pose integrates Eq. (4)."""
 
     kind: str = param("paper", unit="", symbol="", eq="(47)", doc="reference kind", choices=("paper", "body-velocity"))
     a: float = param(0.875, unit="rad/s", symbol="", eq="(47)", doc="mean wheel speed of (47)")
     b: float = param(0.625, unit="rad/s", symbol="", eq="(47)", doc="wheel speed amplitude of (47)")
-    omega: float = param(0.1, unit="rad/s", symbol="", eq="(47)", doc="angular frequency of (47)", lo=0)
+    omega_ref: float = param(0.1, unit="rad/s", symbol="", eq="(47)", doc="angular frequency of (47)", lo=0)
     v0: tuple = param((0.0, 0.0, 0.0), unit="m/s, m/s, rad/s", symbol="v_l", eq="(1)", doc="constant body velocity", length=3)
     v_amp: tuple = param((0.0, 0.0, 0.0), unit="m/s, m/s, rad/s", symbol="", eq="", doc="body velocity amplitude", length=3)
     v_omega: float = param(0.0, unit="rad/s", symbol="", eq="", doc="body velocity angular frequency", lo=0)

@@ -1,0 +1,1 @@
+"""The co-simulation master (FMPy), scenarios, results, reports and the ``mwmr`` command line."""

@@ -1,0 +1,183 @@
+"""One FMU instance driven through FMPy's low-level ``FMU2Slave``.
+
+Every FMI call goes through :meth:`FMUComponent._call`, which turns a non-OK status into a
+:class:`ComponentError` naming the instance, the call, the simulation time and the status, with the log
+messages the FMU sent.  Values are set and read in batches (one ``fmi2SetReal``/``fmi2GetReal`` per step).
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from ctypes import byref
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import calloc, free
+
+STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+#: Log messages kept per instance (the most recent ones).
+MAX_MESSAGES = 200
+
+
+class ComponentError(RuntimeError):
+    """A failed FMI call: which instance, which call, at what time, with which status and messages."""
+
+    def __init__(self, instance: str, call: str, time: float | None, status: str, messages: Sequence[str]):
+        self.instance, self.call, self.time, self.status = instance, call, time, status
+        self.messages = list(messages)
+        where = "" if time is None else f" at t = {time:.6g} s"
+        detail = f": {self.messages[-1]}" if self.messages else ""
+        super().__init__(f"{instance}: {call}{where} returned {status}{detail}")
+
+
+class FMUArchive:
+    """An extracted .fmu: its model description and unzip folder (shared by all its instances)."""
+
+    def __init__(self, path: Path | str, workdir: Path | None = None):
+        self.path = Path(path)
+        self.md = read_model_description(str(self.path))
+        self.unzip_dir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"{self.path.stem}_", dir=workdir))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+
+    def cleanup(self) -> None:
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+
+class FMUComponent:
+    """One instance of an :class:`FMUArchive`."""
+
+    def __init__(self, archive: FMUArchive, instance_name: str, echo_log: bool = False):
+        self.archive = archive
+        self.name = instance_name
+        self.echo_log = echo_log
+        self.messages: list[str] = []
+        self._n_logged = 0
+        md = archive.md
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=archive.unzip_dir,
+                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(self._callbacks))
+        except Exception:  # pragma: no cover - formatting proxy is optional
+            pass
+        self.instantiated = False
+        self.time: float | None = None
+
+    # -- logging and calls --------------------------------------------------------------------------
+    def _log(self, component, instance_name, status, category, message) -> None:
+        text = f"[{STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else status}] " \
+               f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
+        self.messages.append(text)
+        self._n_logged += 1
+        del self.messages[:-MAX_MESSAGES]
+        if self.echo_log:
+            print(f"{self.name}: {text}")
+
+    def _call(self, call: str, fn, *args):
+        """Run one FMI call; a non-OK status, or an error the FMU logged during the call while returning OK
+        (pythonfmu cannot return fmi2Error from every call; see fmus.adapter), raises ComponentError."""
+        from fmpy.fmi1 import FMICallException
+
+        seen = self._n_logged
+        try:
+            result = fn(*args)
+        except FMICallException as exc:
+            status = STATUS_NAMES[exc.status] if 0 <= exc.status < len(STATUS_NAMES) else str(exc.status)
+            raise ComponentError(self.name, call, self.time, status, self.messages) from None
+        except Exception as exc:
+            raise ComponentError(self.name, call, self.time, type(exc).__name__ + f" ({exc})", self.messages) from None
+        n_new = min(self._n_logged - seen, len(self.messages))
+        new = self.messages[len(self.messages) - n_new:] if n_new else []
+        if any(m.startswith(("[ERROR]", "[FATAL]")) for m in new):
+            raise ComponentError(self.name, call, self.time, "OK with a logged error", self.messages)
+        return result
+
+    def vr(self, name: str) -> int:
+        try:
+            return self.archive.variables[name].valueReference
+        except KeyError:
+            raise KeyError(f"{self.name}: no variable {name!r} in {self.archive.path.name}") from None
+
+    def vrs(self, names: Iterable[str]) -> list[int]:
+        return [self.vr(n) for n in names]
+
+    # -- lifecycle ----------------------------------------------------------------------------------
+    def instantiate(self) -> None:
+        self._call("fmi2Instantiate", lambda: self.slave.instantiate(callbacks=self._callbacks, loggingOn=True))
+        self.instantiated = True
+
+    def set_parameters(self, values: dict[str, Any]) -> None:
+        """Set parameters by name, each with the FMI type its variable declares."""
+        for name, value in values.items():
+            var = self.archive.variables.get(name)
+            if var is None:
+                raise KeyError(f"{self.name}: no parameter {name!r} in {self.archive.path.name}")
+            if var.type == "Real":
+                self._call(f"fmi2SetReal({name})", self.slave.setReal, [var.valueReference], [float(value)])
+            elif var.type == "Integer":
+                self._call(f"fmi2SetInteger({name})", self.slave.setInteger, [var.valueReference], [int(value)])
+            elif var.type == "Boolean":
+                self._call(f"fmi2SetBoolean({name})", self.slave.setBoolean, [var.valueReference], [bool(value)])
+            else:
+                self._call(f"fmi2SetString({name})", self.slave.setString, [var.valueReference], [str(value)])
+
+    def setup(self, start_time: float, stop_time: float | None = None) -> None:
+        self.time = start_time
+        self._call("fmi2SetupExperiment", lambda: self.slave.setupExperiment(startTime=start_time, stopTime=stop_time))
+
+    def enter_initialization(self) -> None:
+        self._call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("fmi2ExitInitializationMode", self.slave.exitInitializationMode)
+
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
+        if vrs:
+            self._call("fmi2SetReal", self.slave.setReal, vrs, values)
+
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
+        return self._call("fmi2GetReal", self.slave.getReal, vrs) if vrs else []
+
+    def do_step(self, t: float, h: float) -> None:
+        self.time = t
+        self._call("fmi2DoStep", self.slave.doStep, t, h)
+
+    def terminate(self) -> None:
+        self._call("fmi2Terminate", self.slave.terminate)
+
+    def free(self) -> None:
+        """Free the instance; never raises (used on every exit path)."""
+        if self.instantiated:
+            self.instantiated = False
+            try:
+                self.slave.freeInstance()
+            except Exception:  # pragma: no cover - best effort on the way out
+                pass
+
+    # -- state ----------------------------------------------------------------------------------------
+    def get_state(self):
+        return self._call("fmi2GetFMUstate", self.slave.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("fmi2SetFMUstate", self.slave.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self.slave.freeFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        return self._call("fmi2SerializeFMUstate", self.slave.serializeFMUstate, state)
+
+    def deserialize_state(self, data: bytes):
+        return self._call("fmi2DeSerializeFMUstate", self.slave.deSerializeFMUstate, data)
+
+    def reset(self) -> None:
+        self._call("fmi2Reset", self.slave.reset)

@@ -1,0 +1,249 @@
+"""The built FMUs, driven through fmpy.fmi2.FMU2Slave, against their blocks and the FMI standard."""
+
+from __future__ import annotations
+
+import math
+import zipfile
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from fmus import FMU_NAMES
+from fmus.build import is_stale, slave_class
+from orchestration.fmu import ComponentError
+
+# (FMU, non-default parameters, step size, how to build the equivalent block)
+CASES = {
+    "MecanumLeader": ({"kind": "body-velocity", "v0_1": 0.1, "v_amp_2": 0.05, "v_omega": 0.3, "omega_ref": 0.2},
+                      0.01),
+    "MecanumPlant": ({"m": 320.0, "Iz": 190.0, "method": "rk4", "substeps": 2, "x0": 0.3, "w0_2": 1.2,
+                      "dist_kind": "sinusoid", "dist_amplitudes_3": 0.7, "dist_phases_1": 0.4}, 0.01),
+    "FormationMPC": ({"offset_2": 0.3, "q": 1000.0, "u_max_1": 0.2}, 0.1),
+    "WheelController": ({"controller": "ratsmc", "ratsmc_K3": 4.0, "m": 310.0}, 0.01),
+}
+
+EXCLUDED = {"qp_solve_time"}  # wall-clock time: the one output that is not a function of the state
+
+
+def block_for(fmu, params):
+    """The block the FMU wraps, built from the same parameters by the FMU class itself."""
+    slave = slave_class(fmu)(instance_name="reference")
+    for k, v in params.items():
+        slave._set_param(k, v)
+    return slave.make_block(slave._group_params())
+
+
+def input_sequence(block, n, seed):
+    rng = np.random.default_rng(seed)
+    base = {"vx_l": 0.04375, "vy_l": 0.03, "x_f": -0.2}
+    return [{name: base.get(name, 0.0) + float(rng.normal(scale=0.1)) for name in block.inputs} for _ in range(n)]
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_outputs_equal_block_outputs(fmu, drive):
+    params, h = CASES[fmu]
+    block = block_for(fmu, params)
+    inst = drive(fmu, params=params)
+    outputs = [o for o in block.outputs if o not in EXCLUDED]
+    state = block.initial_state()
+    expected0 = block.initial_outputs(state, 0.0)
+    got0 = inst.get(outputs)
+    assert max(abs(got0[k] - expected0[k]) for k in outputs) == 0.0
+    worst = 0.0
+    for k, inputs in enumerate(input_sequence(block, 100, seed=1)):
+        t = k * h
+        state, expected = block.step(t, state, inputs, h)
+        inst.step(t, h, inputs)
+        got = inst.get(outputs)
+        worst = max(worst, max(abs(got[n] - expected[n]) for n in outputs))
+    assert worst <= 1e-12
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_state_restore_and_serialization(fmu, drive):
+    params, h = CASES[fmu]
+    block = block_for(fmu, params)
+    seq = input_sequence(block, 120, seed=2)
+    outputs = [o for o in block.outputs if o not in EXCLUDED]
+    inst = drive(fmu, "a", params)
+    for k in range(20):
+        inst.step(k * h, h, seq[k])
+    saved = inst.c.get_state()
+    blob = inst.c.serialize_state(saved)
+
+    def run():
+        res = []
+        for k in range(20, 120):
+            inst.step(k * h, h, seq[k])
+            res.append(inst.get(outputs))
+        return res
+
+    first = run()
+    inst.c.set_state(saved)
+    assert run() == first
+    inst.c.set_state(inst.c.deserialize_state(blob))
+    assert run() == first
+    # into a fresh instance: the serialized state carries all of the block's memory
+    other = drive(fmu, "b", params)
+    other.c.set_state(other.c.deserialize_state(blob))
+    res = []
+    for k in range(20, 120):
+        other.step(k * h, h, seq[k])
+        res.append(other.get(outputs))
+    assert res == first
+    inst.c.free_state(saved)
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_reset_returns_to_initial_state(fmu, drive):
+    params, h = CASES[fmu]
+    block = block_for(fmu, params)
+    seq = input_sequence(block, 30, seed=3)
+    outputs = [o for o in block.outputs if o not in EXCLUDED]
+    inst = drive(fmu, params=params)
+
+    def run():
+        res = []
+        for k, inputs in enumerate(seq):
+            inst.step(k * h, h, inputs)
+            res.append(inst.get(outputs))
+        return res
+
+    first = run()
+    inst.c.reset()
+    inst.init()
+    assert run() == first
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_two_instances_are_independent(fmu, drive):
+    params, h = CASES[fmu]
+    block = block_for(fmu, params)
+    seq_a, seq_b = input_sequence(block, 40, seed=4), input_sequence(block, 40, seed=5)
+    outputs = [o for o in block.outputs if o not in EXCLUDED]
+    # the leader has no inputs: its second instance differs by a parameter
+    b_params = {**params, "x0": 1.0} if fmu == "MecanumLeader" else params
+    a, b = drive(fmu, "a", params), drive(fmu, "b", b_params)
+    res_a, res_b = [], []
+    for k in range(40):  # interleaved
+        a.step(k * h, h, seq_a[k])
+        b.step(k * h, h, seq_b[k])
+        res_a.append(a.get(outputs))
+        res_b.append(b.get(outputs))
+    alone = drive(fmu, "alone", params)
+    res_alone = []
+    for k in range(40):
+        alone.step(k * h, h, seq_a[k])
+        res_alone.append(alone.get(outputs))
+    assert res_a == res_alone
+    assert res_a != res_b
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_validation_clean(fmu, fmu_paths):
+    assert validate_fmu(str(fmu_paths[fmu])) == []
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_model_description_complete(fmu, fmu_paths):
+    with zipfile.ZipFile(fmu_paths[fmu]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        names = z.namelist()
+    assert "resources/requirements.txt" in names
+    assert any(n.startswith("resources/mwmr_blocks/") for n in names)
+    cs = root.find("CoSimulation")
+    assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
+    units = {u.get("name") for u in root.find("UnitDefinitions")}
+    svs = root.find("ModelVariables").findall("ScalarVariable")
+    for sv in svs:
+        assert sv.get("description"), sv.get("name")
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") in units, sv.get("name")
+    outputs = root.find("ModelStructure/Outputs")
+    assert all(u.get("dependencies") == "" for u in outputs)
+    n_out = sum(sv.get("causality") == "output" for sv in svs)
+    assert len(outputs) == n_out == len(root.find("ModelStructure/InitialUnknowns"))
+    assert root.find("DefaultExperiment").get("stepSize") in ("0.01", "0.1")
+    assert not is_stale(fmu_paths[fmu])
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_nan_input_is_an_error_status_naming_the_variable(fmu, drive):
+    params, h = CASES[fmu]
+    block = block_for(fmu, params)
+    inst = drive(fmu, params=params)
+    inputs = input_sequence(block, 1, seed=6)[0]
+    if not inputs:
+        pytest.skip("no inputs")
+    bad = block.inputs[-1]
+    for value in (math.nan, math.inf):
+        with pytest.raises(ComponentError) as err:
+            inst.step(0.0, h, {**inputs, bad: value})
+        assert err.value.status == "DISCARD"
+        assert bad in err.value.messages[-1]
+    inst.step(0.0, h, inputs)  # the instance still works
+
+
+@pytest.mark.parametrize("fmu, name, value", [
+    ("MecanumPlant", "m", -3.0), ("MecanumPlant", "w0_3", math.nan), ("MecanumPlant", "method", "midpoint"),
+    ("FormationMPC", "qp", "gurobi"), ("FormationMPC", "Np", 0), ("WheelController", "controller", "pid"),
+    ("WheelController", "eso_kz1", -20.0), ("MecanumLeader", "kind", "circle"),
+])
+def test_bad_parameter_fails_initialisation_naming_it(fmu, name, value, archives):
+    from orchestration.fmu import FMUComponent
+
+    c = FMUComponent(archives[fmu], "bad")
+    c.instantiate()
+    try:
+        c.setup(0.0)
+        c.enter_initialization()
+        c.set_parameters({name: value})
+        with pytest.raises(ComponentError) as err:
+            c.exit_initialization()
+        assert err.value.call == "fmi2ExitInitializationMode"
+        assert any(f"parameter {name}" in m for m in err.value.messages)
+        # the host lives and the instance refuses to step
+        with pytest.raises(ComponentError):
+            c.do_step(0.0, 0.1)
+    finally:
+        c.free()
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_out_of_order_calls_get_error_statuses(fmu, archives):
+    from orchestration.fmu import FMUComponent
+
+    c = FMUComponent(archives[fmu], "early")
+    c.instantiate()
+    try:
+        with pytest.raises(ComponentError) as err:
+            c.do_step(0.0, 0.1)  # before initialisation
+        assert "not initialised" in err.value.messages[-1]
+        with pytest.raises(ComponentError):
+            c.set_state(c.deserialize_state(b"not a state"))
+        c.setup(0.0)
+        c.enter_initialization()
+        # a wrongly typed call: fmi2SetReal on a String parameter (or on the first parameter)
+        string_vars = [v for v in archives[fmu].md.modelVariables if v.type == "String"]
+        with pytest.raises(ComponentError):
+            c.set_real([string_vars[0].valueReference], [1.0])
+        c.exit_initialization()
+        c.terminate()
+        with pytest.raises(ComponentError):
+            c.do_step(0.0, 0.1)  # after terminate
+    finally:
+        c.free()
+
+
+def test_failed_qp_logs_a_warning_and_uses_the_fallback(drive):
+    # a state bound that no input can meet: the QP is infeasible
+    params = {"x_min_2": 5.0}
+    inst = drive("FormationMPC", params=params)
+    inputs = dict(x_l=0.0, y_l=0.0, theta_l=0.0, vx_l=0.04, vy_l=0.03, omega_l=0.0, x_f=-0.2, y_f=0.0, theta_f=0.0)
+    inst.step(0.0, 0.1, inputs)
+    out = inst.get(["qp_status", "du1", "du2", "du3"])
+    assert out == {"qp_status": 2.0, "du1": 0.0, "du2": 0.0, "du3": 0.0}
+    assert any("[WARNING]" in m and "QP failed" in m for m in inst.c.messages)
