@@ -16,7 +16,8 @@ class FormationMPC(BlockSlave):
     BLOCK = FormationMPCBlock
     STEP_SIZE = 0.1
 
-    def make_block(self, params):
+    @classmethod
+    def make_block(cls, params):
         return FormationMPCBlock(params["mpc"], params["robot"])
 
     def _after_step(self, current_time, out):

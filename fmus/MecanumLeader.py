@@ -11,5 +11,6 @@ class MecanumLeader(BlockSlave):
     GROUPS = (Group("leader", LeaderParams), Group("robot", RobotParams))
     BLOCK = Leader
 
-    def make_block(self, params):
+    @classmethod
+    def make_block(cls, params):
         return Leader(params["leader"], params["robot"])

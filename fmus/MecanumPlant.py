@@ -11,5 +11,6 @@ class MecanumPlant(BlockSlave):
     GROUPS = (Group("robot", RobotParams), Group("plant", PlantParams), Group("disturbance", DisturbanceParams, "dist_"))
     BLOCK = Plant
 
-    def make_block(self, params):
+    @classmethod
+    def make_block(cls, params):
         return Plant(params["robot"], params["plant"], params["disturbance"])

@@ -21,7 +21,8 @@ class WheelController(BlockSlave):
     )
     BLOCK = WheelControllerBlock
 
-    def make_block(self, params):
+    @classmethod
+    def make_block(cls, params):
         p = dataclasses.replace(params["controller"], eso=params["eso"], asmc=params["asmc"], smc=params["smc"],
                                 ratsmc=params["ratsmc"], robot=params["robot"])
         return WheelControllerBlock(p)

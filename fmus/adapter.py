@@ -84,10 +84,36 @@ def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
     return out
 
 
+def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str, Params]:
+    """Validated parameter dataclasses, one per group, from FMU parameter values by name (missing names
+    take their defaults).  A bad value raises ParameterError naming the FMU variable."""
+    pvars = parameter_vars(groups)
+    known = {p.name for p in pvars}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)}", unknown[0], values[unknown[0]])
+    kwargs: dict[str, dict[str, Any]] = {g.key: {} for g in groups}
+    for p in pvars:
+        value = values.get(p.name, p.default)
+        if p.index is None:
+            kwargs[p.group][p.field] = value
+        else:
+            kwargs[p.group].setdefault(p.field, []).append(value)
+    out = {}
+    for g in groups:
+        try:
+            out[g.key] = g.cls(**kwargs[g.key])
+        except ParameterError as exc:
+            names = [p.name for p in pvars if p.group == g.key and p.field == exc.field
+                     and (exc.index is None or p.index == exc.index)]
+            raise ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value, exc.index) from None
+    return out
+
+
 class BlockSlave(Fmi2Slave):
     """Base of the four FMUs.  Subclasses set ``GROUPS``, ``BLOCK`` (the block class, for the variable
-    names), ``DESCRIPTION``, ``STEP_SIZE`` (the default communication step) and implement
-    :meth:`make_block`."""
+    names), ``DESCRIPTION``, ``STEP_SIZE`` (the default communication step) and implement the
+    classmethod :meth:`make_block`."""
 
     GROUPS: tuple[Group, ...] = ()
     BLOCK: type[Block] = Block
@@ -160,33 +186,19 @@ class BlockSlave(Fmi2Slave):
         self._in[name] = value
 
     # -- parameters -> block -----------------------------------------------------------------------
-    def _group_params(self) -> dict[str, Params]:
-        """Validated parameter dataclasses, one per group; ParameterError names the FMU variable."""
-        kwargs: dict[str, dict[str, Any]] = {g.key: {} for g in self.GROUPS}
-        for p in self._params.values():
-            value = self._values[p.name]
-            if p.index is None:
-                kwargs[p.group][p.field] = value
-            else:
-                kwargs[p.group].setdefault(p.field, [])
-                kwargs[p.group][p.field].append(value)
-        out = {}
-        for g in self.GROUPS:
-            try:
-                out[g.key] = g.cls(**kwargs[g.key])
-            except ParameterError as exc:
-                names = [p.name for p in self._params.values() if p.group == g.key and p.field == exc.field
-                         and (exc.index is None or p.index == exc.index)]
-                raise ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value,
-                                     exc.index) from None
-        return out
+    @classmethod
+    def block_from_values(cls, values: dict[str, Any]) -> Block:
+        """The block of this FMU for the FMU parameter ``values`` (defaults for the others); used by the
+        adapter itself and by the in-process ``direct`` engine, so both build the same block."""
+        return cls.make_block(group_params(cls.GROUPS, values))
 
-    def make_block(self, params: dict[str, Params]) -> Block:  # pragma: no cover - interface
+    @classmethod
+    def make_block(cls, params: dict[str, Params]) -> Block:  # pragma: no cover - interface
         raise NotImplementedError
 
     def _ensure_block(self) -> None:
         if self._block is None or self._built_from != self._values:
-            self._block = self.make_block(self._group_params())
+            self._block = self.block_from_values(self._values)
             self._built_from = dict(self._values)
 
     # -- lifecycle ---------------------------------------------------------------------------------

@@ -15,12 +15,66 @@ def _build_fmus(args) -> int:
     return 0
 
 
+def _system_from_args(args):
+    from .scenarios import resolve
+
+    system = resolve(args.scenario)
+    overrides: dict = {}
+    if getattr(args, "controller", None):
+        overrides.setdefault("WheelController", {})["controller"] = args.controller
+    if getattr(args, "qp", None):
+        overrides.setdefault("FormationMPC", {})["qp"] = args.qp
+    return system.with_overrides(stop_time=args.stop_time, coupling=args.coupling, parameters_by_fmu=overrides)
+
+
+def _run(args) -> int:
+    from .master import run
+    from .results import write_run
+
+    try:
+        system = _system_from_args(args)
+    except ValueError as exc:
+        print(f"mwmr run: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out or Path("out") / system.name)
+    result = run(system, engine=args.engine, fmu_dir=args.fmu_dir)
+    metrics = write_run(result, out)
+    print(f"{system.name}: engine {args.engine}, coupling {system.coupling}, "
+          f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s -> {out}")
+    for f in metrics.get("followers", []):
+        t3 = f["table3"]
+        print(f"  {f['components']['ctrl']} ({f['controller']}): IAVE {_fmt(t3['IAVE'])}  IAAE {_fmt(t3['IAAE'])}"
+              f"  formation error after 20 s <= {f.get('formation_error_max_after_20s_m', float('nan')):.2e} m")
+    if not result.ok:
+        s = result.status
+        print(f"mwmr run: FAILED: {s.get('component')}: {s.get('call')} at t = {s.get('time')}: {s.get('message')}"
+              f" (partial results in {out})", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{v:.3g}" for v in values)
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mwmr", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("build-fmus", help="build MecanumLeader, MecanumPlant, FormationMPC and WheelController FMUs")
     p.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
     p.set_defaults(func=_build_fmus)
+
+    p = sub.add_parser("run", help="run a scenario (paper, paper-euler, formation) or a system file (TOML)")
+    p.add_argument("scenario", metavar="SCENARIO_OR_FILE")
+    p.add_argument("--controller", choices=("eso-asmc", "smc", "ratsmc"), help="wheel controller of every follower")
+    p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy", help="fmpy (FMUs, default) or direct")
+    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
+                   help="coupling scheme (default: the scenario's, gauss-seidel for the built-ins)")
+    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy"), help="QP back end of every MPC")
+    p.add_argument("--stop-time", type=float, default=None, help="stop time, s (default: the scenario's, 80 s)")
+    p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
+    p.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are (built when missing or stale)")
+    p.set_defaults(func=_run)
     return parser
 
 

@@ -29,10 +29,7 @@ EXCLUDED = {"qp_solve_time"}  # wall-clock time: the one output that is not a fu
 
 def block_for(fmu, params):
     """The block the FMU wraps, built from the same parameters by the FMU class itself."""
-    slave = slave_class(fmu)(instance_name="reference")
-    for k, v in params.items():
-        slave._set_param(k, v)
-    return slave.make_block(slave._group_params())
+    return slave_class(fmu).block_from_values(params)
 
 
 def input_sequence(block, n, seed):

@@ -1,0 +1,259 @@
+"""The co-simulation master: a fixed-step, multi-rate loop over a :class:`~orchestration.system.System`.
+
+Engines run the same system description:
+
+- ``fmpy``: every component is an instance of its FMU, driven through ``fmpy.fmi2.FMU2Slave``;
+- ``direct``: every component is its :mod:`mwmr_blocks` block in-process, built from the same parameters by
+  the same adapter mapping (no FMU); equal results prove that the adapters add no math.
+
+Time is ``t_k = t0 + k h`` (never accumulated).  A component whose step is ``r h`` steps at every r-th
+communication point and holds its outputs in between.  Outputs of every component are recorded at every
+communication point.  On a failure the run stops, keeps the rows it has, and its status names the
+component, the call and the time; every instance is terminated and freed in all cases.
+"""
+
+from __future__ import annotations
+
+import sys
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .system import COUPLINGS, System
+
+ENGINES = ("fmpy", "direct")
+
+
+class StepFailure(RuntimeError):
+    """A component failed: which one, in which call, at what time, and why."""
+
+    def __init__(self, component: str, call: str, time: float | None, message: str):
+        self.component, self.call, self.time, self.message = component, call, time, message
+        where = "" if time is None else f" at t = {time:.6g} s"
+        super().__init__(f"{component}: {call}{where}: {message}")
+
+
+# ------------------------------------------------------------------------------------------------
+class DirectRuntime:
+    """A component as its block, in-process."""
+
+    def __init__(self, component, engine_options: dict):
+        from fmus.build import slave_class
+
+        self.name = component.name
+        self.cls = slave_class(component.fmu)
+        self.inputs = list(self.cls.BLOCK.inputs)
+        self.outputs = list(self.cls.BLOCK.outputs)
+        self.parameters = dict(component.parameters)
+        self.block = None
+        self.state = None
+
+    def initialize(self, t0: float) -> np.ndarray:
+        try:
+            self.block = self.cls.block_from_values(self.parameters)
+        except ValueError as exc:
+            raise StepFailure(self.name, "initialize", t0, str(exc)) from None
+        self.state = self.block.initial_state()
+        out = self.block.initial_outputs(self.state, t0)
+        return np.array([out[n] for n in self.outputs])
+
+    def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
+        try:
+            self.state, out = self.block.step(t, self.state, dict(zip(self.inputs, inputs.tolist())), h)
+        except Exception as exc:
+            raise StepFailure(self.name, "step", t, str(exc)) from None
+        return np.array([out[n] for n in self.outputs])
+
+    def close(self) -> None:
+        pass
+
+
+class FMPyRuntime:
+    """A component as an FMU instance (FMI 2.0 co-simulation through FMPy)."""
+
+    def __init__(self, component, engine_options: dict):
+        from .fmu import FMUComponent
+
+        archive = engine_options["archives"][component.fmu]
+        self.name = component.name
+        self.c = FMUComponent(archive, component.name)
+        md_vars = archive.variables
+        self.inputs = [v.name for v in archive.md.modelVariables if v.causality == "input"]
+        self.outputs = [v.name for v in archive.md.modelVariables if v.causality == "output"]
+        self.in_vrs = [md_vars[n].valueReference for n in self.inputs]
+        self.out_vrs = [md_vars[n].valueReference for n in self.outputs]
+        self.parameters = dict(component.parameters)
+        self.initialized = False
+
+    def _guard(self, call, fn, *args):
+        from .fmu import ComponentError
+
+        try:
+            return fn(*args)
+        except ComponentError as exc:
+            raise StepFailure(self.name, exc.call, exc.time, f"status {exc.status}"
+                              + (f": {exc.messages[-1]}" if exc.messages else "")) from None
+        except KeyError as exc:
+            raise StepFailure(self.name, call, self.c.time, str(exc)) from None
+
+    def initialize(self, t0: float) -> np.ndarray:
+        self._guard("fmi2Instantiate", self.c.instantiate)
+        self._guard("fmi2SetupExperiment", self.c.setup, t0)
+        self._guard("fmi2EnterInitializationMode", self.c.enter_initialization)
+        self._guard("fmi2SetReal/Integer/String", self.c.set_parameters, self.parameters)
+        self._guard("fmi2ExitInitializationMode", self.c.exit_initialization)
+        self.initialized = True
+        return np.array(self._guard("fmi2GetReal", self.c.get_real, self.out_vrs))
+
+    def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
+        self._guard("fmi2SetReal", self.c.set_real, self.in_vrs, inputs.tolist())
+        self._guard("fmi2DoStep", self.c.do_step, t, h)
+        return np.array(self._guard("fmi2GetReal", self.c.get_real, self.out_vrs))
+
+    def close(self) -> None:
+        try:
+            if self.initialized:
+                self.c.terminate()
+        except Exception:
+            pass
+        finally:
+            self.c.free()
+
+
+# ------------------------------------------------------------------------------------------------
+@dataclass
+class RunResult:
+    """Recorded outputs (``data[:, 0]`` is time) with the run's status."""
+
+    system: System
+    engine: str
+    columns: list[str]
+    data: np.ndarray
+    status: dict[str, Any]
+    wall_time: float
+    parameters: dict[str, dict] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status.get("ok", False)
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.data[:, 0]
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        try:
+            return self.data[:, 1 + self.columns.index(column)]
+        except ValueError:
+            raise KeyError(f"no recorded column {column!r}") from None
+
+    def to_structured(self) -> np.ndarray:
+        """FMPy-style structured array: ``time`` first, then one field per ``instance.variable``."""
+        dtype = [("time", float)] + [(c, float) for c in self.columns]
+        out = np.empty(len(self.data), dtype=dtype)
+        for i, name in enumerate(["time", *self.columns]):
+            out[name] = self.data[:, i]
+        return out
+
+
+def _progress(total: int, enabled: bool | None):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", mininterval=0.5, file=sys.stderr)
+
+
+def prepare_archives(system: System, fmu_dir: Path | str, workdir: Path | None = None) -> dict:
+    """Build missing or stale FMUs in ``fmu_dir`` and extract the ones the system uses."""
+    from fmus.build import ensure_built
+
+    from .fmu import FMUArchive
+
+    paths = ensure_built(fmu_dir)
+    return {fmu: FMUArchive(paths[fmu], workdir) for fmu in {c.fmu for c in system.components}}
+
+
+def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus", progress: bool | None = None,
+        archives: dict | None = None) -> RunResult:
+    """Run ``system`` with ``engine``; never raises for a component failure (see ``RunResult.status``)."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
+    if system.coupling not in COUPLINGS:
+        raise ValueError(f"coupling = {system.coupling!r} is invalid: must be one of {', '.join(COUPLINGS)}")
+    start = _time.perf_counter()
+    t0, h = system.start_time, system.step
+    n_steps = int(round((system.stop_time - t0) / h))
+    order = system.step_order()
+    own_archives = engine == "fmpy" and archives is None
+    if own_archives:
+        archives = prepare_archives(system, fmu_dir)
+    runtime_cls = FMPyRuntime if engine == "fmpy" else DirectRuntime
+    runtimes = []
+    rows = 0
+    status: dict[str, Any] = {"ok": True}
+    data = np.empty((0, 0))
+    columns: list[str] = []
+    bar = None
+    try:
+        runtimes = [runtime_cls(c, {"archives": archives}) for c in order]
+        index = {rt.name: i for i, rt in enumerate(runtimes)}
+        offsets = np.cumsum([0] + [len(rt.outputs) for rt in runtimes])
+        columns = [f"{rt.name}.{o}" for rt in runtimes for o in rt.outputs]
+        # wiring: for each runtime, (positions of its connected inputs, positions in the value vector)
+        wiring = []
+        for rt in runtimes:
+            dst_pos, src_pos = [], []
+            for conn in system.connections:
+                if conn.dst == rt.name:
+                    dst_pos.append(rt.inputs.index(conn.dst_var))
+                    src_rt = runtimes[index[conn.src]]
+                    src_pos.append(offsets[index[conn.src]] + src_rt.outputs.index(conn.src_var))
+            wiring.append((np.array(dst_pos, dtype=int), np.array(src_pos, dtype=int)))
+        ratios = [int(round(system.component_step(c) / h)) for c in order]
+        data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
+        values = np.empty(len(columns))
+        inputs = [np.zeros(len(rt.inputs)) for rt in runtimes]
+        for i, rt in enumerate(runtimes):
+            values[offsets[i]:offsets[i + 1]] = rt.initialize(t0)
+        data[0, 0], data[0, 1:] = t0, values
+        rows = 1
+        jacobi = system.coupling == "jacobi"
+        bar = _progress(n_steps, progress)
+        for k in range(n_steps):
+            t = t0 + k * h
+            source = values.copy() if jacobi else values
+            for i, rt in enumerate(runtimes):
+                if k % ratios[i]:
+                    continue
+                dst_pos, src_pos = wiring[i]
+                inputs[i][dst_pos] = source[src_pos]
+                values[offsets[i]:offsets[i + 1]] = rt.step(t, ratios[i] * h, inputs[i])
+            data[k + 1, 0] = t0 + (k + 1) * h
+            data[k + 1, 1:] = values
+            rows = k + 2
+            if bar is not None and k % 100 == 0:
+                bar.update(min(100, n_steps - k))
+    except StepFailure as exc:
+        status = {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time,
+                  "message": exc.message}
+    except Exception as exc:  # anything else: still a readable partial result
+        status = {"ok": False, "component": None, "call": None, "time": None,
+                  "message": f"{type(exc).__name__}: {exc}"}
+    finally:
+        if bar is not None:
+            bar.close()
+        for rt in runtimes:
+            rt.close()
+        if own_archives:
+            for a in archives.values():
+                a.cleanup()
+    status.setdefault("steps_done", max(rows - 1, 0))
+    status.setdefault("steps_planned", n_steps)
+    return RunResult(system, engine, columns, data[:rows], status, _time.perf_counter() - start,
+                     {c.name: dict(c.parameters) for c in system.components})

@@ -1,0 +1,141 @@
+"""Metrics of a run (pure functions of its recorded outputs) and the result files.
+
+Alignment of samples: the plant's and the leader's outputs recorded at ``t_k`` are their values at ``t_k``;
+the samplers (wheel controller, MPC) hold what they computed from the inputs at ``t_k`` and it is recorded at
+``t_{k+1}``.  :func:`sampled` shifts the sampler columns back onto their sample times, so that the metrics
+integrate ``e1(t_k)``, ``f(t_k) - f_hat(t_k)`` over ``[t0, t_end]`` with the left rule (what a fixed-step
+simulation of the paper sums; see :mod:`mwmr_blocks.metrics`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from mwmr_blocks import metrics as M
+from mwmr_blocks.params import CONVERGENCE_THRESHOLD, MPCParams
+
+#: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
+SETTLING_TIME = 20.0
+WHEELS = (1, 2, 3, 4)
+
+
+def followers(system) -> list[dict[str, str]]:
+    """Each follower's components, found from the connections: ctrl.tau -> plant, mpc.w_d -> ctrl."""
+    out = []
+    for c in system.components:
+        if c.fmu != "WheelController":
+            continue
+        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == "tau1"), None)
+        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == "w_d1"), None)
+        out.append({"ctrl": c.name, "plant": plant, "mpc": mpc,
+                    "controller": c.parameters.get("controller", "eso-asmc")})
+    return out
+
+
+def sampled(result, column: str) -> np.ndarray:
+    """A sampler's column on the sample times ``t_0..t_N`` (its value at ``t_k`` is recorded at
+    ``t_{k+1}``; the last entry repeats and is not used by the left rule)."""
+    v = result[column]
+    return np.concatenate([v[1:], v[-1:]])
+
+
+def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:
+    get = (lambda c: sampled(result, c)) if shift else (lambda c: result[c])
+    return np.column_stack([get(f"{instance}.{prefix}{sep}{i}") for i in WHEELS])
+
+
+def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
+    t = result.time
+    ctrl, plant, mpc = f["ctrl"], f["plant"], f["mpc"]
+    e1 = wheel_matrix(result, ctrl, "e1", "_", shift=True)
+    e2 = wheel_matrix(result, ctrl, "e2", "_", shift=True)
+    f_true = wheel_matrix(result, plant, "f")
+    f_hat = wheel_matrix(result, ctrl, "f_hat", shift=True)
+    tau = wheel_matrix(result, ctrl, "tau", shift=True)[:-1]
+    tau_sat = wheel_matrix(result, plant, "tau_sat")[1:]
+    out = {"controller": f["controller"], "components": {k: f[k] for k in ("ctrl", "plant", "mpc")}}
+    out["table3"] = {k: v.tolist() for k, v in M.table3(t, e1, e2).items()}
+    out["table2"] = {k: v.tolist() for k, v in M.table2(t, f_true, f_hat, threshold).items()}
+    out["convergence_threshold"] = threshold
+    if mpc is not None:
+        lx, ly = sampled(result, f"{mpc}.lx")[:-1], sampled(result, f"{mpc}.ly")[:-1]
+        given, default = result.parameters.get(mpc, {}), MPCParams().offset
+        offset = (given.get("offset_1", default[0]), given.get("offset_2", default[1]))
+        err = np.hypot(lx - offset[0], ly - offset[1])
+        after = t[:-1] >= SETTLING_TIME
+        w_d = wheel_matrix(result, mpc, "w_d", shift=True)[:-1]
+        out["formation_error_final_m"] = float(err[-1]) if len(err) else math.nan
+        out["formation_error_max_after_20s_m"] = float(err[after].max()) if after.any() else math.nan
+        out["constraint3_desired_max"] = float(np.abs(w_d @ np.array([1.0, 1.0, -1.0, -1.0])).max())
+        status = sampled(result, f"{mpc}.qp_status")[:-1]
+        out["qp_failed_samples"] = int(np.sum(status == 2))
+    w = wheel_matrix(result, plant, "w")
+    out["constraint3_actual_max"] = float(np.abs(w @ np.array([1.0, 1.0, -1.0, -1.0])).max())
+    out["tau_commanded_max_abs"] = float(np.abs(tau).max()) if tau.size else math.nan
+    out["tau_applied_max_abs"] = float(np.abs(tau_sat).max()) if tau_sat.size else math.nan
+    return out
+
+
+def compute_metrics(result, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
+    return {"followers": [follower_metrics(result, f, threshold) for f in followers(result.system)],
+            "complete": result.ok}
+
+
+def versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for pkg in ("mwmr-fmi", "numpy", "scipy", "osqp", "cvxpy", "clarabel", "fmpy", "pythonfmu"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _json_safe(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _json_safe(obj.item())
+    return obj
+
+
+def write_csv(result, path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", *result.columns])
+        for row in result.data:
+            w.writerow([repr(float(x)) for x in row])
+
+
+def write_run(result, out_dir: Path | str, extra: dict | None = None) -> dict:
+    """Write ``results.csv``, ``run.json`` and ``metrics.json`` into ``out_dir``; returns the metrics."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(result, out / "results.csv")
+    metrics = compute_metrics(result) if len(result.data) > 1 else {"followers": [], "complete": False}
+    run_info = {
+        "scenario": result.system.name,
+        "system": result.system.to_dict(),
+        "parameters": result.parameters,
+        "engine": result.engine,
+        "coupling": result.system.coupling,
+        "versions": versions(),
+        "wall_time_s": result.wall_time,
+        "status": result.status,
+        **(extra or {}),
+    }
+    (out / "run.json").write_text(json.dumps(_json_safe(run_info), indent=2))
+    (out / "metrics.json").write_text(json.dumps(_json_safe(metrics), indent=2))
+    return metrics

@@ -1,0 +1,300 @@
+"""A co-simulation system as data: components, parameters, connections, steps, coupling.
+
+Loadable from a TOML file::
+
+    [system]
+    name = "my-formation"
+    start_time = 0.0
+    stop_time = 80.0
+    step = 0.01                 # base communication step h (every component step is a multiple of it)
+    coupling = "gauss-seidel"   # or "jacobi"
+
+    [[components]]
+    name = "leader"
+    fmu = "MecanumLeader"       # one of the four FMUs
+    step = 0.01                 # optional, default: the base step
+    parameters = { kind = "paper" }
+
+    [[components]]
+    name = "mpc1"
+    fmu = "FormationMPC"
+    step = 0.1
+    parameters = { offset_2 = 0.2 }
+
+    connections = [ ... ]       # at top level: "leader.x -> mpc1.x_l", ...
+
+Every error in a file names the file, the entry and what is wrong (:class:`SystemError_`).
+
+Coupling: ``gauss-seidel`` (the default) steps the components in ``order`` (default: MPCs, wheel
+controllers, plants, leaders; the samplers first, so that every component reads the values of the same
+instant and the loop equals a monolithic forward simulation); ``jacobi`` steps every component on the
+outputs of the previous communication point (what OSP libcosim does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+COUPLINGS = ("gauss-seidel", "jacobi")
+#: Default Gauss-Seidel order by FMU: samplers first, then the continuous parts.
+DEFAULT_ORDER = ("FormationMPC", "WheelController", "MecanumPlant", "MecanumLeader")
+#: Tolerance of "a component step is a whole multiple of the base step".
+STEP_RTOL = 1e-9
+
+
+class SystemError_(ValueError):
+    """An invalid system description; the message names the source, the entry and the problem."""
+
+
+@dataclass
+class Component:
+    name: str
+    fmu: str
+    parameters: dict[str, Any] = field(default_factory=dict)
+    step: float | None = None
+
+
+@dataclass(frozen=True)
+class Connection:
+    src: str
+    src_var: str
+    dst: str
+    dst_var: str
+
+    def __str__(self) -> str:
+        return f"{self.src}.{self.src_var} -> {self.dst}.{self.dst_var}"
+
+    @classmethod
+    def parse(cls, text: str) -> "Connection":
+        try:
+            left, right = (s.strip() for s in text.split("->"))
+            src, src_var = left.split(".")
+            dst, dst_var = right.split(".")
+        except ValueError:
+            raise ValueError(f"connection {text!r} is not of the form 'a.out -> b.in'") from None
+        return cls(src, src_var, dst, dst_var)
+
+
+@dataclass
+class System:
+    name: str
+    components: list[Component]
+    connections: list[Connection]
+    start_time: float = 0.0
+    stop_time: float = 80.0
+    step: float = 0.01
+    coupling: str = "gauss-seidel"
+    order: list[str] | None = None
+    source: str = "<built-in>"
+
+    def component(self, name: str) -> Component:
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    def component_step(self, c: Component) -> float:
+        return self.step if c.step is None else c.step
+
+    def step_order(self) -> list[Component]:
+        """Components in Gauss-Seidel order (explicit ``order``, else by :data:`DEFAULT_ORDER`)."""
+        if self.order:
+            return [self.component(n) for n in self.order]
+        rank = {f: i for i, f in enumerate(DEFAULT_ORDER)}
+        return sorted(self.components, key=lambda c: rank.get(c.fmu, len(rank)))
+
+    def with_overrides(self, *, stop_time=None, coupling=None, parameters_by_fmu: dict | None = None) -> "System":
+        """A copy with the stop time, coupling or parameters of every component of an FMU replaced."""
+        comps = []
+        for c in self.components:
+            params = dict(c.parameters)
+            params.update((parameters_by_fmu or {}).get(c.fmu, {}))
+            comps.append(dataclasses.replace(c, parameters=params))
+        sys_ = dataclasses.replace(self, components=comps)
+        if stop_time is not None:
+            sys_.stop_time = float(stop_time)
+        if coupling is not None:
+            sys_.coupling = coupling
+        validate(sys_)
+        return sys_
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name, "source": self.source, "start_time": self.start_time, "stop_time": self.stop_time,
+            "step": self.step, "coupling": self.coupling, "order": [c.name for c in self.step_order()],
+            "components": [dataclasses.asdict(c) for c in self.components],
+            "connections": [str(c) for c in self.connections],
+        }
+
+
+# ------------------------------------------------------------------------------------------------
+def interface(fmu: str) -> dict[str, dict]:
+    """Variables of an FMU model, from its adapter class (no build needed): name -> kind, causality, unit."""
+    from fmus import FMU_NAMES
+    from fmus.adapter import parameter_vars
+    from fmus.build import slave_class
+    from fmus.variables import SIGNALS
+
+    if fmu not in FMU_NAMES:
+        raise KeyError(fmu)
+    cls = slave_class(fmu)
+    out = {p.name: {"causality": "parameter", "kind": p.kind, "unit": p.unit} for p in parameter_vars(cls.GROUPS)}
+    for n in cls.BLOCK.inputs:
+        out[n] = {"causality": "input", "kind": "real", "unit": SIGNALS[n][0]}
+    for n in cls.BLOCK.outputs:
+        out[n] = {"causality": "output", "kind": "real", "unit": SIGNALS[n][0]}
+    return out
+
+
+def _fail(system: System, entry: str, what: str) -> None:
+    raise SystemError_(f"{system.source}: {entry}: {what}")
+
+
+def validate(system: System) -> None:
+    """Check names, parameters (name and type), steps, connections (existence, direction, units)."""
+    from fmus import FMU_NAMES
+
+    if system.coupling not in COUPLINGS:
+        _fail(system, "system.coupling", f"{system.coupling!r} is not one of {', '.join(COUPLINGS)}")
+    for key in ("start_time", "stop_time", "step"):
+        v = getattr(system, key)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            _fail(system, f"system.{key}", f"{v!r} is not a finite number")
+    if not system.step > 0:
+        _fail(system, "system.step", f"{system.step!r} must be positive")
+    if not system.stop_time > system.start_time:
+        _fail(system, "system.stop_time", f"{system.stop_time!r} must be after start_time {system.start_time!r}")
+    names = [c.name for c in system.components]
+    if not names:
+        _fail(system, "components", "no component")
+    for c in system.components:
+        entry = f"component {c.name!r}"
+        if names.count(c.name) > 1:
+            _fail(system, entry, "the name is used twice")
+        if not c.name.isidentifier():
+            _fail(system, entry, "the name must be an identifier")
+        if c.fmu not in FMU_NAMES:
+            _fail(system, f"{entry}.fmu", f"{c.fmu!r} is not one of {', '.join(FMU_NAMES)}")
+        vars_ = interface(c.fmu)
+        for p, value in c.parameters.items():
+            if p not in vars_ or vars_[p]["causality"] != "parameter":
+                _fail(system, f"{entry}.parameters.{p}", f"{c.fmu} has no parameter {p!r}")
+            kind = vars_[p]["kind"]
+            if kind == "string" and not isinstance(value, str):
+                _fail(system, f"{entry}.parameters.{p}", f"{value!r} must be a string")
+            if kind in ("real", "integer") and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                _fail(system, f"{entry}.parameters.{p}", f"{value!r} must be a number")
+            if kind == "integer" and float(value) != int(value):
+                _fail(system, f"{entry}.parameters.{p}", f"{value!r} must be an integer")
+        step = system.component_step(c)
+        if not (isinstance(step, (int, float)) and step > 0):
+            _fail(system, f"{entry}.step", f"{step!r} must be a positive number")
+        ratio = step / system.step
+        if abs(ratio - round(ratio)) > STEP_RTOL * ratio or round(ratio) < 1:
+            _fail(system, f"{entry}.step", f"{step!r} is not a whole multiple of the base step {system.step!r}")
+    if system.order is not None:
+        if sorted(system.order) != sorted(names):
+            _fail(system, "system.order", f"{system.order!r} must list every component once")
+    seen_inputs: dict[tuple[str, str], Connection] = {}
+    for conn in system.connections:
+        entry = f"connection '{conn}'"
+        for comp, var, role in ((conn.src, conn.src_var, "output"), (conn.dst, conn.dst_var, "input")):
+            if comp not in names:
+                _fail(system, entry, f"unknown component {comp!r}")
+            vars_ = interface(system.component(comp).fmu)
+            if var not in vars_:
+                _fail(system, entry, f"{comp} ({system.component(comp).fmu}) has no variable {var!r}")
+            if vars_[var]["causality"] != role:
+                _fail(system, entry, f"{comp}.{var} is a {vars_[var]['causality']}, not an {role}")
+        u_src = interface(system.component(conn.src).fmu)[conn.src_var]["unit"]
+        u_dst = interface(system.component(conn.dst).fmu)[conn.dst_var]["unit"]
+        if u_src != u_dst:
+            _fail(system, entry, f"incompatible units: {conn.src}.{conn.src_var} is in {u_src}, "
+                                 f"{conn.dst}.{conn.dst_var} in {u_dst}")
+        key = (conn.dst, conn.dst_var)
+        if key in seen_inputs:
+            _fail(system, entry, f"input {conn.dst}.{conn.dst_var} is already fed by '{seen_inputs[key]}'")
+        seen_inputs[key] = conn
+
+
+_SYSTEM_KEYS = {"name", "start_time", "stop_time", "step", "coupling", "order"}
+_COMPONENT_KEYS = {"name", "fmu", "parameters", "step"}
+
+
+def from_dict(data: dict, source: str) -> System:
+    """A System from parsed TOML data; unknown keys and wrong types are errors naming the entry."""
+    stub = System(name="", components=[], connections=[], source=source)
+    unknown = set(data) - {"system", "components", "connections"}
+    if unknown:
+        _fail(stub, "top level", f"unknown key(s) {', '.join(sorted(unknown))}")
+    head = data.get("system", {})
+    if not isinstance(head, dict):
+        _fail(stub, "system", "must be a table")
+    unknown = set(head) - _SYSTEM_KEYS
+    if unknown:
+        _fail(stub, "system", f"unknown key(s) {', '.join(sorted(unknown))}")
+    comps = []
+    raw_comps = data.get("components", [])
+    if not isinstance(raw_comps, list):
+        _fail(stub, "components", "must be an array of tables ([[components]])")
+    for i, rc in enumerate(raw_comps):
+        entry = f"components[{i}]" + (f" ({rc.get('name')!r})" if isinstance(rc, dict) and "name" in rc else "")
+        if not isinstance(rc, dict):
+            _fail(stub, entry, "must be a table")
+        unknown = set(rc) - _COMPONENT_KEYS
+        if unknown:
+            _fail(stub, entry, f"unknown key(s) {', '.join(sorted(unknown))}")
+        for key in ("name", "fmu"):
+            if not isinstance(rc.get(key), str):
+                _fail(stub, f"{entry}.{key}", f"{rc.get(key)!r} must be a string")
+        params = rc.get("parameters", {})
+        if not isinstance(params, dict):
+            _fail(stub, f"{entry}.parameters", "must be a table")
+        step = rc.get("step")
+        if step is not None and (isinstance(step, bool) or not isinstance(step, (int, float))):
+            _fail(stub, f"{entry}.step", f"{step!r} must be a number")
+        comps.append(Component(rc["name"], rc["fmu"], dict(params), None if step is None else float(step)))
+    conns = []
+    raw_conns = data.get("connections", [])
+    if not isinstance(raw_conns, list):
+        _fail(stub, "connections", "must be an array of strings 'a.out -> b.in'")
+    for i, text in enumerate(raw_conns):
+        if not isinstance(text, str):
+            _fail(stub, f"connections[{i}]", f"{text!r} must be a string 'a.out -> b.in'")
+        try:
+            conns.append(Connection.parse(text))
+        except ValueError as exc:
+            _fail(stub, f"connections[{i}]", str(exc))
+    kwargs = {}
+    for key in ("start_time", "stop_time", "step"):
+        if key in head:
+            v = head[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                _fail(stub, f"system.{key}", f"{v!r} must be a number")
+            kwargs[key] = float(v)
+    if "coupling" in head:
+        kwargs["coupling"] = head["coupling"]
+    if "order" in head:
+        if not isinstance(head["order"], list) or not all(isinstance(n, str) for n in head["order"]):
+            _fail(stub, "system.order", "must be an array of component names")
+        kwargs["order"] = list(head["order"])
+    system = System(name=str(head.get("name", Path(source).stem)), components=comps, connections=conns,
+                    source=source, **kwargs)
+    validate(system)
+    return system
+
+
+def load(path: Path | str) -> System:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SystemError_(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise SystemError_(f"{path}: cannot be read: {exc}") from None
+    return from_dict(data, str(path))
