@@ -53,6 +53,23 @@ def _run(args) -> int:
     return 0
 
 
+def _compare(args) -> int:
+    from .compare import compare
+
+    out = Path(args.out or Path("out") / f"compare-{args.scenario.replace('/', '_')}")
+    try:
+        summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir, stop_time=args.stop_time,
+                          qp=args.qp, coupling=args.coupling, figures=not args.no_figures)
+    except ValueError as exc:
+        print(f"mwmr compare: {exc}", file=sys.stderr)
+        return 2
+    print((out / "report.md").read_text())
+    if not summary["ok"]:
+        print(f"mwmr compare: a run failed (see {out}/report.md)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _fmt(values) -> str:
     return " ".join(f"{v:.3g}" for v in values)
 
@@ -75,6 +92,17 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
     p.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are (built when missing or stale)")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("compare", help="run ESO-ASMC, RATSMC and SMC; write table3.csv, table2.csv, report.md, figures")
+    p.add_argument("scenario", metavar="SCENARIO")
+    p.add_argument("--out", default=None, help="output folder (default: out/compare-<scenario>)")
+    p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy")
+    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
+    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy"))
+    p.add_argument("--stop-time", type=float, default=None)
+    p.add_argument("--fmu-dir", default="build/fmus")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.set_defaults(func=_compare)
     return parser
 
 
