@@ -8,6 +8,7 @@ messages the FMU sent.  Values are set and read in batches (one ``fmi2SetReal``/
 from __future__ import annotations
 
 import shutil
+import weakref
 import tempfile
 from ctypes import byref
 from pathlib import Path
@@ -18,9 +19,50 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
 
+#: Live instances by instance name, to route log messages (see _route_log).  Instance names
+#: should be unique within a process; the most recent instance of a name receives its messages.
+_INSTANCES: "weakref.WeakValueDictionary[str, FMUComponent]" = weakref.WeakValueDictionary()
+
 STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 #: Log messages kept per instance (the most recent ones).
 MAX_MESSAGES = 200
+
+
+def _route_log(component, instance_name, status, category, message) -> None:
+    """The one FMI logger of the process.  pythonfmu 0.7 calls the logger of the most recently instantiated
+    instance of *any* pythonfmu FMU in the process (with the right instance name), so every instance shares
+    this callback, which lives as long as the process (no dangling pointer after an instance is freed) and
+    delivers each message to the instance it names."""
+    text = f"[{STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else status}] " \
+           f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
+    name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
+    target = _INSTANCES.get(name)
+    if target is not None:
+        target._receive(text)
+    else:
+        _ORPHANS.append(f"{name}: {text}")
+        del _ORPHANS[:-MAX_MESSAGES]
+
+
+_CALLBACKS: list = []
+#: Messages for instances that no longer exist.
+_ORPHANS: list[str] = []
+
+
+def _shared_callbacks():
+    if not _CALLBACKS:
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_route_log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(cb))
+        except Exception:  # pragma: no cover - the formatting proxy is optional
+            pass
+        _CALLBACKS.append(cb)
+    return _CALLBACKS[0]
 
 
 class ComponentError(RuntimeError):
@@ -59,23 +101,12 @@ class FMUComponent:
         md = archive.md
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=archive.unzip_dir,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(byref(self._callbacks))
-        except Exception:  # pragma: no cover - formatting proxy is optional
-            pass
         self.instantiated = False
         self.time: float | None = None
+        _INSTANCES[instance_name] = self
 
     # -- logging and calls --------------------------------------------------------------------------
-    def _log(self, component, instance_name, status, category, message) -> None:
-        text = f"[{STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else status}] " \
-               f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
+    def _receive(self, text: str) -> None:
         self.messages.append(text)
         self._n_logged += 1
         del self.messages[:-MAX_MESSAGES]
@@ -112,7 +143,7 @@ class FMUComponent:
 
     # -- lifecycle ----------------------------------------------------------------------------------
     def instantiate(self) -> None:
-        self._call("fmi2Instantiate", lambda: self.slave.instantiate(callbacks=self._callbacks, loggingOn=True))
+        self._call("fmi2Instantiate", lambda: self.slave.instantiate(callbacks=_shared_callbacks(), loggingOn=True))
         self.instantiated = True
 
     def set_parameters(self, values: dict[str, Any]) -> None:

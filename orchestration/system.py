@@ -1,6 +1,12 @@
 """A co-simulation system as data: components, parameters, connections, steps, coupling.
 
-Loadable from a TOML file::
+Loadable from a TOML file (``connections`` is a top-level key, so it comes before the first table)::
+
+    connections = [
+        "leader.x -> mpc1.x_l",   # output -> input, units must agree
+        "plant1.x -> mpc1.x_f",
+        # ...
+    ]
 
     [system]
     name = "my-formation"
@@ -8,6 +14,7 @@ Loadable from a TOML file::
     stop_time = 80.0
     step = 0.01                 # base communication step h (every component step is a multiple of it)
     coupling = "gauss-seidel"   # or "jacobi"
+    # order = ["mpc1", "ctrl1", "plant1", "leader"]   # optional Gauss-Seidel order
 
     [[components]]
     name = "leader"
@@ -20,8 +27,6 @@ Loadable from a TOML file::
     fmu = "FormationMPC"
     step = 0.1
     parameters = { offset_2 = 0.2 }
-
-    connections = [ ... ]       # at top level: "leader.x -> mpc1.x_l", ...
 
 Every error in a file names the file, the entry and what is wrong (:class:`SystemError_`).
 

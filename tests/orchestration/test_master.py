@@ -1,0 +1,122 @@
+"""The master: engines, coupling, time grid, recording, failures."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from orchestration.master import run
+from orchestration.scenarios import paper
+from orchestration.system import Component
+
+EXCLUDED = ("qp_solve_time",)
+
+
+def _comparable(result):
+    keep = [i for i, c in enumerate(result.columns) if not c.endswith(EXCLUDED)]
+    return result.data[:, [0] + [1 + i for i in keep]]
+
+
+@pytest.fixture(scope="module")
+def runs(archives):
+    out = {}
+    for coupling in ("gauss-seidel", "jacobi"):
+        system = paper().with_overrides(stop_time=5.0, coupling=coupling)
+        for engine in ("fmpy", "direct"):
+            out[(coupling, engine)] = run(system, engine=engine, archives=archives if engine == "fmpy" else None,
+                                          progress=False)
+    return out
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_fmpy_engine_equals_direct_engine(runs, coupling):
+    a, b = runs[(coupling, "fmpy")], runs[(coupling, "direct")]
+    assert a.ok and b.ok, (a.status, b.status)
+    assert a.columns == b.columns
+    assert np.max(np.abs(_comparable(a) - _comparable(b))) <= 1e-9
+
+
+def test_time_grid_is_computed_not_accumulated(runs):
+    r = runs[("gauss-seidel", "fmpy")]
+    k = np.arange(len(r.time))
+    np.testing.assert_array_equal(r.time, 0.0 + k * 0.01)
+    assert len(r.time) == 501
+
+
+def test_jacobi_delays_the_coupling_by_one_step(runs):
+    gs, jac = runs[("gauss-seidel", "direct")], runs[("jacobi", "direct")]
+    assert not np.allclose(gs["plant1.w3"], jac["plant1.w3"])
+    # under Jacobi the plant's first step sees the controller's initial output (zero torque)
+    assert jac["plant1.tau_sat1"][1] == 0.0
+    assert gs["plant1.tau_sat1"][1] != 0.0
+
+
+def test_multi_rate_holds_mpc_outputs(runs):
+    r = runs[("gauss-seidel", "fmpy")]
+    w_d = r["mpc1.w_d2"]
+    # the MPC steps every 10 communication points: constant over rows 1..10, 11..20, ...
+    for start in (1, 11, 21):
+        assert np.all(w_d[start:start + 10] == w_d[start])
+    assert w_d[11] != w_d[10]
+
+
+def test_structured_array(runs):
+    s = runs[("gauss-seidel", "direct")].to_structured()
+    assert s.dtype.names[0] == "time" and "plant1.x" in s.dtype.names
+
+
+def test_failure_keeps_partial_result_and_names_component(archives):
+    # an absurd disturbance overflows the plant's wheel speeds: the controller refuses the infinite input
+    system = paper().with_overrides(stop_time=20.0, parameters_by_fmu={"MecanumPlant": {"dist_amplitude": 1e308}})
+    for engine in ("fmpy", "direct"):
+        r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+        assert not r.ok
+        assert r.status["component"] == "ctrl1"
+        assert r.status["call"] in ("fmi2DoStep", "step")
+        assert "w3" in r.status["message"]
+        assert r.status["time"] == pytest.approx(0.01)
+        assert 1 <= len(r.data) < 2001
+        assert np.all(np.isfinite(r.data[:, 0]))
+
+
+def test_invalid_parameter_fails_at_initialisation(archives):
+    system = paper().with_overrides(stop_time=1.0)
+    system.components.append(Component("extra", "MecanumPlant", {"m": -5.0}))
+    for engine in ("fmpy", "direct"):
+        r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+        assert not r.ok
+        assert r.status["component"] == "extra"
+        assert "parameter m" in r.status["message"]
+
+
+def test_cli_run_writes_result_files(tmp_path, fmu_paths):
+    out = tmp_path / "run"
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "1",
+                           "--controller", "smc", "--qp", "dnn", "--out", str(out), "--fmu-dir", str(fmu_dir)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "time" and "plant1.w1" in header and "ctrl1.tau1" in header
+    info = json.loads((out / "run.json").read_text())
+    for key in ("scenario", "parameters", "versions", "engine", "wall_time_s", "status"):
+        assert key in info
+    assert info["status"]["ok"] is True
+    assert info["parameters"]["ctrl1"]["controller"] == "smc"
+    assert info["parameters"]["mpc1"]["qp"] == "dnn"
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["followers"][0]["table3"]) == {"IAVE", "ISVE", "IAAE", "ISAE"}
+
+
+def test_cli_run_failure_exits_non_zero(tmp_path, fmu_paths):
+    spec = tmp_path / "bad.toml"
+    spec.write_text('[system]\nstop_time = 1.0\n\n[[components]]\nname = "p"\nfmu = "MecanumPlant"\n'
+                    'parameters = { substeps = 0 }\n')
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", str(spec), "--out", str(tmp_path / "o"),
+                           "--fmu-dir", str(fmu_dir)], capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert "p: fmi2ExitInitializationMode" in proc.stderr and "substeps" in proc.stderr
+    assert (tmp_path / "o" / "run.json").exists()
