@@ -244,3 +244,25 @@ def test_failed_qp_logs_a_warning_and_uses_the_fallback(drive):
     out = inst.get(["qp_status", "du1", "du2", "du3"])
     assert out == {"qp_status": 2.0, "du1": 0.0, "du2": 0.0, "du3": 0.0}
     assert any("[WARNING]" in m and "QP failed" in m for m in inst.c.messages)
+
+
+def test_log_messages_reach_the_instance_that_sent_them(archives):
+    """pythonfmu 0.7 calls the logger of the last instantiated pythonfmu FMU; the host routes by name."""
+    from orchestration.fmu import FMUComponent
+
+    ctrl = FMUComponent(archives["WheelController"], "routing_ctrl")
+    leader = FMUComponent(archives["MecanumLeader"], "routing_leader")
+    try:
+        for c in (ctrl, leader):  # the leader is instantiated last
+            c.instantiate()
+            c.setup(0.0)
+            c.enter_initialization()
+            c.exit_initialization()
+        ctrl.set_real(ctrl.vrs(["w2"]), [math.nan])
+        with pytest.raises(ComponentError) as err:
+            ctrl.do_step(0.0, 0.01)
+        assert "input w2" in err.value.messages[-1]
+        assert not leader.messages
+    finally:
+        ctrl.free()
+        leader.free()
