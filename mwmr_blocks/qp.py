@@ -409,6 +409,45 @@ class CVXPYBackend(QPBackend):
         return fallback(problem, f"cvxpy: {prob.status}", iters, elapsed)
 
 
+class DAQPBackend(QPBackend):
+    """DAQP, a dual active-set solver for small dense QPs (optional dependency ``daqp``), on the condensed
+    QP (24): the increment box as simple bounds, the input (and state) bounds as general rows.  Exact up to
+    its tolerances and deterministic; it needs no warm start."""
+
+    name = "daqp"
+
+    def __init__(self, primal_tol: float = 1e-10):
+        try:
+            import daqp
+        except ImportError:
+            raise ValueError("qp = 'daqp' needs the optional package daqp (pip install daqp)") from None
+        self._solve = daqp.solve
+        self.primal_tol = primal_tol
+
+    def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
+        start = time.perf_counter()
+        Y, gamma, x_free, Phi = condensed_cost(problem)
+        C, lo, hi = inequality_rows(problem, x_free, Phi)
+        du_max = np.tile(problem.du_max, problem.Np)
+        upper = np.minimum(np.concatenate([du_max, hi]), _BIG)
+        lower = np.maximum(np.concatenate([-du_max, lo]), -_BIG)
+        try:
+            x, _, exitflag, info = self._solve(np.ascontiguousarray(Y), gamma, np.ascontiguousarray(C), upper, lower,
+                                               primal_tol=self.primal_tol)
+        except Exception as exc:  # the solver's own error: report, never raise
+            return fallback(problem, f"daqp: {exc}", 0, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
+        x = np.asarray(x, dtype=float)
+        if exitflag in DAQP_OK and _finite(x):
+            return QPResult(x.copy(), STATUS_SOLVED if exitflag == 1 else STATUS_INACCURATE,
+                            f"daqp exitflag {exitflag}", iters, elapsed, x.copy())
+        return fallback(problem, f"daqp: exitflag {exitflag}", iters, elapsed)
+
+
+#: DAQP exit flags that carry a usable solution (1 optimal, 2 soft optimal).
+DAQP_OK = (1, 2)
+
 #: Tight tolerances of the reference solvers (the defaults stop near 1e-8 relative).
 REFERENCE_OPTIONS = {
     "CLARABEL": dict(tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12, tol_ktratio=1e-10),
@@ -418,7 +457,7 @@ REFERENCE_OPTIONS = {
 #: Stand-in for an infinite bound in the cvxpy reference (far beyond any reachable value).
 _BIG = 1e12
 
-BACKENDS = ("osqp", "dnn", "cvxpy")
+BACKENDS = ("osqp", "dnn", "cvxpy", "daqp")
 
 
 def make_backend(name: str, **options) -> QPBackend:
@@ -429,4 +468,6 @@ def make_backend(name: str, **options) -> QPBackend:
         return DNNBackend(**options)
     if name == "cvxpy":
         return CVXPYBackend(**options)
+    if name == "daqp":
+        return DAQPBackend(**options)
     raise ValueError(f"qp = {name!r} is invalid: must be one of {', '.join(BACKENDS)}")

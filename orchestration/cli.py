@@ -70,6 +70,12 @@ def _compare(args) -> int:
     return 0
 
 
+def _bench(args) -> int:
+    from .bench import main as bench_main
+
+    return bench_main(args.quick, args.json, args.fmu_dir)
+
+
 def _fmt(values) -> str:
     return " ".join(f"{v:.3g}" for v in values)
 
@@ -87,7 +93,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy", help="fmpy (FMUs, default) or direct")
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling scheme (default: the scenario's, gauss-seidel for the built-ins)")
-    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy"), help="QP back end of every MPC")
+    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy", "daqp"), help="QP back end of every MPC")
     p.add_argument("--stop-time", type=float, default=None, help="stop time, s (default: the scenario's, 80 s)")
     p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
     p.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are (built when missing or stale)")
@@ -98,11 +104,17 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default: out/compare-<scenario>)")
     p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy")
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
-    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy"))
+    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy", "daqp"))
     p.add_argument("--stop-time", type=float, default=None)
     p.add_argument("--fmu-dir", default="build/fmus")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_compare)
+
+    p = sub.add_parser("bench", help="benchmarks: MPC step per QP back end, co-simulation overhead, scaling")
+    p.add_argument("--quick", action="store_true", help="a short run (smoke test; figures not representative)")
+    p.add_argument("--json", default=None, help="write the results as JSON to this file")
+    p.add_argument("--fmu-dir", default="build/fmus")
+    p.set_defaults(func=_bench)
     return parser
 
 

@@ -38,7 +38,7 @@ def test_random_problems_exercise_the_bounds(problems_and_reference):
     assert (~flags.any(axis=1)).sum() >= 20, "too few unconstrained problems"
 
 
-@pytest.mark.parametrize("name", ["osqp", "dnn"])
+@pytest.mark.parametrize("name", ["osqp", "dnn", "daqp"])
 def test_backend_matches_cvxpy(name, problems_and_reference):
     problems, refs = problems_and_reference
     backend = make_backend(name)
@@ -69,7 +69,7 @@ def test_condensed_cost_equals_simulated_cost():
     assert np.all(np.linalg.eigvalsh(Y) > 0)
 
 
-@pytest.mark.parametrize("name", ["osqp", "dnn", "cvxpy"])
+@pytest.mark.parametrize("name", ["osqp", "dnn", "cvxpy", "daqp"])
 def test_state_bounds(name, cvxpy_reference):
     """With a state bound that the unconstrained optimum violates, every back end respects it and agrees."""
     params = MPCParams(x_max=(np.inf, 0.19, np.inf))
@@ -85,7 +85,7 @@ def test_state_bounds(name, cvxpy_reference):
     assert not np.allclose(free.du, res.du, atol=1e-6), "the state bound should have been active"
 
 
-@pytest.mark.parametrize("name", ["osqp", "dnn", "cvxpy"])
+@pytest.mark.parametrize("name", ["osqp", "dnn", "cvxpy", "daqp"])
 def test_infeasible_problem_returns_fallback(name):
     """A QP with no solution returns status FAILED and the documented fallback du = 0, never raises."""
     params = MPCParams(x_min=(-np.inf, 5.0, -np.inf), dnn_max_iter=2000, max_iter=2000)

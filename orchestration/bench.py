@@ -1,0 +1,225 @@
+"""``mwmr bench``: MPC solve speed per QP back end, co-simulation overhead, scaling with followers.
+
+Everything is measured side by side in one run on this machine; the figures are medians and 99th
+percentiles over repeats.  Nothing here asserts a time: the test suite runs ``--quick`` as a smoke test.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mwmr_blocks.mpc import build_problem
+from mwmr_blocks.params import MPCParams
+
+#: Back ends measured; ``cvxpy-osqp`` and ``cvxpy-clarabel`` are the cvxpy reference with either solver.
+BACKENDS = ("osqp", "daqp", "dnn", "cvxpy-osqp", "cvxpy-clarabel")
+SIZES = (1, 4, 16, 64)
+QUICK_SIZES = (1, 4)
+SCALING = (1, 2, 4, 8, 16, 32)
+QUICK_SCALING = (1, 2, 4)
+#: Simulated time of each scaling run, s (the full paper scenario is 80 s).
+SCALING_STOP = 10.0
+QUICK_SCALING_STOP = 1.0
+QUICK_PAPER_STOP = 5.0
+
+
+def make_backend(name: str):
+    from mwmr_blocks.qp import make_backend as mk
+
+    if name == "cvxpy-osqp":
+        return mk("cvxpy", solver="OSQP")
+    if name == "cvxpy-clarabel":
+        return mk("cvxpy", solver="CLARABEL")
+    return mk(name)
+
+
+def paper_qp_sequence(stop_time: float | None = None) -> list[tuple]:
+    """(formation state, u(k-1), leader velocity) of every MPC sample of the paper scenario (direct engine)."""
+    from .master import run
+    from .results import sampled
+    from .scenarios import paper
+
+    system = paper()
+    if stop_time is not None:
+        system = system.with_overrides(stop_time=stop_time)
+    r = run(system, engine="direct", progress=False)
+    ratio = int(round(0.1 / system.step))
+    rows = range(0, len(r.time) - 1, ratio)
+    x = np.column_stack([sampled(r, f"mpc1.{v}") for v in ("lx", "ly", "theta_e")])
+    u = np.column_stack([sampled(r, f"mpc1.u{i}") for i in (1, 2, 3)])
+    v = np.column_stack([r[f"leader.{c}"] for c in ("vx", "vy", "omega")])
+    seq = []
+    for k in rows:
+        u_prev = u[k - ratio] if k >= ratio else np.zeros(3)
+        seq.append((x[k], u_prev, v[k]))
+    return seq
+
+
+def _stats(samples_s: list[float]) -> dict:
+    us = np.asarray(samples_s) * 1e6
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "count": int(len(us))}
+
+
+def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
+    """MPC step time (QP build + solve, warm-started along the sequence) per back end and size.
+
+    Size n: the stacked problem (17) of n followers (``stacked``) and n per-follower problems
+    (``separate``); the followers are the paper's follower with seeded perturbations of its state."""
+    params = MPCParams()
+    rng = np.random.default_rng(seed)
+    out: dict = {}
+    for name in backends:
+        out[name] = {}
+        for n in sizes:
+            pert = rng.normal(scale=0.01, size=(n, 3))
+            stacked_b, single_b = make_backend(name), make_backend(name)
+            t_stacked, t_sep = [], []
+            warm_s = (np.zeros(0), np.zeros(0))
+            warm = [(np.zeros(0), np.zeros(0))] * n
+            for x, u_prev, v_l in sequence:
+                xs = (x[None, :] + pert).reshape(-1)
+                us = np.tile(u_prev, n)
+                t0 = time.perf_counter()
+                res = stacked_b.solve(build_problem(params, xs, us, v_l, n), *warm_s)
+                t_stacked.append(time.perf_counter() - t0)
+                warm_s = (res.primal, res.dual)
+                t0 = time.perf_counter()
+                for i in range(n):
+                    res = single_b.solve(build_problem(params, xs[3 * i:3 * i + 3], u_prev, v_l), *warm[i])
+                    warm[i] = (res.primal, res.dual)
+                t_sep.append(time.perf_counter() - t0)
+            out[name][str(n)] = {**_stats(t_stacked), "separate": _stats(t_sep)}
+    # ratio to cvxpy (the OSQP-backed cvxpy reference), side by side
+    ref = out.get("cvxpy-osqp") or out.get("cvxpy-clarabel")
+    if ref:
+        for name in out:
+            for n in out[name]:
+                out[name][n]["speedup_vs_cvxpy"] = ref[n]["median"] / out[name][n]["median"]
+    return out
+
+
+def bench_paper(stop_time: float | None = None, fmu_dir="build/fmus", repeats: int = 1) -> dict:
+    """The paper scenario with the FMU and the direct engine, side by side, and where the time goes."""
+    from .master import prepare_archives, run
+    from .scenarios import paper
+
+    system = paper() if stop_time is None else paper().with_overrides(stop_time=stop_time)
+    archives = prepare_archives(system, fmu_dir)
+    try:
+        walls = {"fmpy": [], "direct": []}
+        for _ in range(repeats):
+            for engine in ("fmpy", "direct"):
+                r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+                if not r.ok:
+                    raise RuntimeError(f"benchmark run failed: {r.status}")
+                walls[engine].append(r.wall_time)
+                if engine == "direct":
+                    qp_time = float(np.sum(r["mpc1.qp_solve_time"][1::10]))
+    finally:
+        for a in archives.values():
+            a.cleanup()
+    fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
+    sim = system.stop_time - system.start_time
+    return {
+        "simulated_s": sim,
+        "fmpy_wall_s": fmpy_wall,
+        "direct_wall_s": direct_wall,
+        "ratio": fmpy_wall / direct_wall,
+        "rtf": sim / fmpy_wall,
+        "rtf_direct": sim / direct_wall,
+        "profile_s": {
+            "fmi_calls": fmpy_wall - direct_wall,
+            "qp_build_and_solve": qp_time,
+            "block_math_and_master": direct_wall - qp_time,
+        },
+    }
+
+
+def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir="build/fmus") -> dict:
+    """The formation scenario with n followers (FMU engine): wall time per simulated second."""
+    from .master import prepare_archives, run
+    from .scenarios import formation
+
+    out = {}
+    archives = prepare_archives(formation(1), fmu_dir)
+    try:
+        for n in ns:
+            system = formation(n).with_overrides(stop_time=stop_time)
+            r = run(system, engine="fmpy", archives=archives, progress=False)
+            if not r.ok:
+                raise RuntimeError(f"scaling run n={n} failed: {r.status}")
+            out[str(n)] = {"wall_s": r.wall_time, "wall_per_sim_s": r.wall_time / stop_time}
+    finally:
+        for a in archives.values():
+            a.cleanup()
+    n = np.array([int(k) for k in out])
+    w = np.array([v["wall_per_sim_s"] for v in out.values()])
+    slope, intercept = np.polyfit(n, w, 1)
+    pred = slope * n + intercept
+    r2 = 1 - np.sum((w - pred) ** 2) / max(np.sum((w - w.mean()) ** 2), 1e-300)
+    out["fit"] = {"per_follower_s_per_sim_s": float(slope), "intercept_s_per_sim_s": float(intercept),
+                  "r2": float(r2)}
+    return out
+
+
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    from .results import versions
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+            "versions": versions()}
+
+
+def bench(quick: bool = False, fmu_dir="build/fmus", backends=BACKENDS) -> dict:
+    seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
+    return {
+        "machine": machine(),
+        "quick": quick,
+        "mpc_step_us": bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES),
+        "paper": bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir),
+        "scaling": bench_scaling(QUICK_SCALING if quick else SCALING,
+                                 QUICK_SCALING_STOP if quick else SCALING_STOP, fmu_dir),
+    }
+
+
+def format_table(res: dict) -> str:
+    lines = ["MPC step (QP build + solve), microseconds; stacked = one QP of n followers, separate = n QPs",
+             f"{'backend':16s} {'n':>3s} {'median':>10s} {'p99':>10s} {'sep. median':>12s} {'x vs cvxpy':>10s}"]
+    for name, by_n in res["mpc_step_us"].items():
+        for n, s in by_n.items():
+            lines.append(f"{name:16s} {n:>3s} {s['median']:10.1f} {s['p99']:10.1f} {s['separate']['median']:12.1f} "
+                         f"{s.get('speedup_vs_cvxpy', float('nan')):10.1f}")
+    p = res["paper"]
+    lines += ["", f"paper scenario ({p['simulated_s']:g} s simulated): fmpy {p['fmpy_wall_s']:.2f} s, direct "
+              f"{p['direct_wall_s']:.2f} s, ratio {p['ratio']:.2f}, real-time factor {p['rtf']:.1f} (direct "
+              f"{p['rtf_direct']:.1f})",
+              "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()), "",
+              "scaling (formation, FMU engine): n -> wall per simulated second"]
+    for n, s in res["scaling"].items():
+        if n != "fit":
+            lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")
+    f = res["scaling"]["fit"]
+    lines.append(f"  linear fit: {f['per_follower_s_per_sim_s']:.4f} s/s per follower + {f['intercept_s_per_sim_s']:.4f}"
+                 f" s/s, R^2 = {f['r2']:.4f}")
+    return "\n".join(lines)
+
+
+def main(quick: bool, json_path: str | None, fmu_dir="build/fmus") -> int:
+    res = bench(quick=quick, fmu_dir=fmu_dir)
+    print(format_table(res))
+    if json_path:
+        Path(json_path).write_text(json.dumps(res, indent=2))
+    return 0
