@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Mapping, Sequence
 
@@ -37,18 +38,28 @@ def backend_from_params(params: MPCParams) -> QPBackend:
     return make_backend("cvxpy")
 
 
+@functools.lru_cache(maxsize=32)
+def _constant_data(params: MPCParams, n_followers: int) -> dict[str, np.ndarray]:
+    """The parts of the QP data that depend on the parameters only (cached; read-only arrays)."""
+    tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
+    n = NX * n_followers
+    out = dict(B_d=params.Ts * np.eye(n), x_ref=tile(params.offset), q=np.full(n, params.q), p=np.full(n, params.p),
+               u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(params.x_min), x_max=tile(params.x_max))
+    for a in out.values():
+        a.setflags(write=False)
+    return out
+
+
 def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_velocity: np.ndarray,
                   n_followers: int = 1) -> MPCProblem:
-    """The QP data of Eqs. (18)-(23) at one instant for ``n_followers`` stacked followers (17)."""
-    A = linear_model(leader_velocity) if n_followers == 1 else stacked_linear_model(leader_velocity, n_followers)
-    A_d, B_d = discretize(A, params.Ts)
-    tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
-    return MPCProblem(
-        A_d=A_d, B_d=B_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float),
-        x_ref=tile(params.offset), Np=params.Np,
-        q=np.full(NX * n_followers, params.q), p=np.full(NX * n_followers, params.p),
-        u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(params.x_min), x_max=tile(params.x_max),
-    )
+    """The QP data of Eqs. (18)-(23) at one instant for ``n_followers`` stacked followers (17):
+    ``A_d = I + Ts A(k)`` with A of (16) frozen at the leader's current body velocity, ``B_d = Ts I``."""
+    if n_followers == 1:
+        A_d = np.eye(NX) + params.Ts * linear_model(leader_velocity)
+    else:
+        A_d = discretize(stacked_linear_model(leader_velocity, n_followers), params.Ts)[0]
+    return MPCProblem(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,
+                      **_constant_data(params, n_followers))
 
 
 class FormationMPC(Block):

@@ -19,6 +19,7 @@ documented fallback ``du = 0`` (hold the previous input, which satisfied every i
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -63,7 +64,7 @@ class MPCProblem:
     def n_var(self) -> int:
         return self.nu * self.Np
 
-    @property
+    @functools.cached_property
     def has_state_bounds(self) -> bool:
         return bool(np.isfinite(self.x_min).any() or np.isfinite(self.x_max).any())
 
@@ -86,29 +87,42 @@ class QPResult:
 
 
 # ------------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=64)
+def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Constant arrays of the condensed form for one shape (cached, read-only): the repeat indices of
+    per-step state and input vectors over the horizon, and T."""
+    rep_x = np.tile(np.arange(nx), Np)
+    rep_u = np.tile(np.arange(nu), Np)
+    T = np.kron(np.tril(np.ones((Np, Np))), np.eye(nu))
+    for a in (rep_x, rep_u, T):
+        a.setflags(write=False)
+    return rep_x, rep_u, T
+
+
 def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
     """Condensed prediction of Eqs. (19)-(22): ``X = x_free + Phi dU`` with
     ``X = [x(k+1); ...; x(k+Np)]`` and ``dU = [du(k); ...; du(k+Np-1)]``.
 
-    ``x_free`` is the response to ``dU = 0`` (input held at ``u(k-1)``)."""
+    With ``G_r = sum_{i=0..r} A^i B``: block (j, m) of Phi is ``G_{j-m}`` for ``m <= j`` (zero above), and
+    ``x_free(k+r+1) = A^(r+1) x0 + G_r u(k-1)`` is the response to ``dU = 0`` (input held at ``u(k-1)``)."""
     A, B, Np, nx, nu = problem.A_d, problem.B_d, problem.Np, problem.nx, problem.nu
     Phi = np.zeros((Np * nx, Np * nu))
-    x_free = np.zeros(Np * nx)
-    phi, x = np.zeros((nx, Np * nu)), problem.x0
-    Bu_prev = B @ problem.u_prev
-    for j in range(Np):
-        x = A @ x + Bu_prev
-        select = np.zeros((nu, Np * nu))
-        select[:, : (j + 1) * nu] = np.tile(np.eye(nu), j + 1)
-        phi = A @ phi + B @ select
-        Phi[j * nx:(j + 1) * nx] = phi
-        x_free[j * nx:(j + 1) * nx] = x
+    x_free = np.empty(Np * nx)
+    G, power_B, x = B.copy(), B, problem.x0
+    for r in range(Np):
+        if r:
+            power_B = A @ power_B
+            G += power_B
+        x = A @ x
+        x_free[r * nx:(r + 1) * nx] = x + G @ problem.u_prev
+        for j in range(r, Np):  # the r-th sub-diagonal of blocks
+            Phi[j * nx:(j + 1) * nx, (j - r) * nu:(j - r + 1) * nu] = G
     return x_free, Phi
 
 
 def cumulative_matrix(nu: int, Np: int) -> np.ndarray:
     """T with ``[u(k); ...; u(k+Np-1)] = 1 u(k-1) + T dU`` (the paper's E-tilde)."""
-    return np.kron(np.tril(np.ones((Np, Np))), np.eye(nu))
+    return np.array(_layout(1, nu, Np)[2])
 
 
 def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -116,28 +130,26 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     Returns ``(Y, gamma, x_free, Phi)``."""
     x_free, Phi = prediction(problem)
-    qbar = np.tile(problem.q, problem.Np)
-    pbar = np.tile(problem.p, problem.Np)
-    X_ref = np.tile(problem.x_ref, problem.Np)
-    QPhi = qbar[:, None] * Phi
-    Y = 2.0 * (Phi.T @ QPhi + np.diag(pbar))
-    gamma = 2.0 * QPhi.T @ (x_free - X_ref)
+    rep_x, rep_u, _ = _layout(problem.nx, problem.nu, problem.Np)
+    QPhi = problem.q[rep_x][:, None] * Phi
+    Y = Phi.T @ QPhi
+    Y.flat[::Y.shape[0] + 1] += problem.p[rep_u]  # + Pbar on the diagonal
+    Y *= 2.0
+    gamma = QPhi.T @ (x_free - problem.x_ref[rep_x])
+    gamma *= 2.0
     return Y, gamma, x_free, Phi
 
 
 def inequality_rows(problem: MPCProblem, x_free: np.ndarray, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Constraints (20) other than the increment box, as two-sided rows ``lo <= C dU <= hi``:
     input bounds through T, then state bounds through Phi (rows kept only when state bounds exist)."""
-    Np = problem.Np
-    T = cumulative_matrix(problem.nu, Np)
-    u_prev = np.tile(problem.u_prev, Np)
-    u_max = np.tile(problem.u_max, Np)
-    rows, lo, hi = [T], [-u_max - u_prev], [u_max - u_prev]
-    if problem.has_state_bounds:
-        rows.append(Phi)
-        lo.append(np.tile(problem.x_min, Np) - x_free)
-        hi.append(np.tile(problem.x_max, Np) - x_free)
-    return np.vstack(rows), np.concatenate(lo), np.concatenate(hi)
+    rep_x, rep_u, T = _layout(problem.nx, problem.nu, problem.Np)
+    u_prev = problem.u_prev[rep_u]
+    u_max = problem.u_max[rep_u]
+    if not problem.has_state_bounds:
+        return T, -u_max - u_prev, u_max - u_prev
+    return (np.vstack([T, Phi]), np.concatenate([-u_max - u_prev, problem.x_min[rep_x] - x_free]),
+            np.concatenate([u_max - u_prev, problem.x_max[rep_x] - x_free]))
 
 
 def objective(problem: MPCProblem, du: np.ndarray) -> float:
@@ -225,6 +237,8 @@ class OSQPBackend(QPBackend):
         A = sparse.csc_matrix((np.ones(len(self._A_rows)), self._A_rows, A_ptr), shape=(m, n))
         self._solver = osqp.OSQP()
         self._solver.setup(P=P, q=np.zeros(n), A=A, l=-np.ones(m), u=np.ones(m), **self.settings)
+        self._core = self._solver._solver
+        self._inf = float(self._solver.constant("OSQP_INFTY"))
         self._key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
@@ -235,27 +249,29 @@ class OSQPBackend(QPBackend):
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
         n = problem.n_var
-        du_max = np.tile(problem.du_max, problem.Np)
-        A_full = np.vstack([np.eye(n), C])
+        du_max = problem.du_max[_layout(problem.nx, problem.nu, problem.Np)[1]]
         l = np.concatenate([-du_max, lo])
         u = np.concatenate([du_max, hi])
-        s = self._solver
-        # every value is passed on every solve, Ax included although it only changes with state bounds:
-        # OSQP re-scales its stored data on each update, and data left in place would drift by round-off
-        # from one solve to the next, so that a restored state would not rerun bit for bit.
-        s.update(Px=Y[self._P_rows, self._P_cols], q=gamma, l=l, u=u, Ax=A_full[self._A_rows, self._A_cols])
-        s.update_settings(rho=self.rho)
-        m = A_full.shape[0]
+        # the compiled solver object behind osqp.OSQP: its update/solve calls are the same as the public
+        # wrapper's without the wrapper's per-call bookkeeping (about 40 us of the MPC step; see BENCHMARKS.md)
+        s = self._core
+        Ax = np.vstack([np.eye(n), C])[self._A_rows, self._A_cols] if problem.has_state_bounds else None
+        s.update_data_vec(q=gamma, l=np.maximum(l, -self._inf), u=np.minimum(u, self._inf))
+        # without state bounds A = [I; T] is constant and stays as set up
+        s.update_data_mat(P_x=Y[self._P_rows, self._P_cols], P_i=None, A_x=Ax, A_i=None)
+        s.update_rho(self.rho)
+        m = l.shape[0]
         x0 = primal0 if primal0.shape == (n,) else np.zeros(n)
         y0 = dual0 if dual0.shape == (m,) else np.zeros(m)
-        s.warm_start(x=x0, y=y0)
-        res = s.solve(raise_error=False)
+        s.warm_start(x0, y0)
+        s.solve()
         elapsed = time.perf_counter() - start
-        status_val = int(res.info.status_val)
-        text = str(res.info.status)
-        x = np.array(res.x, dtype=float, copy=True)
-        y = np.array(res.y, dtype=float, copy=True)
-        iters = int(res.info.iter)
+        info = s.info
+        status_val = int(info.status_val)
+        text = str(info.status)
+        x = np.array(s.solution.x, dtype=float, copy=True)
+        y = np.array(s.solution.y, dtype=float, copy=True)
+        iters = int(info.iter)
         if status_val == 1 and _finite(x):
             return QPResult(x, STATUS_SOLVED, text, iters, elapsed, x, y)
         if status_val == 2 and _finite(x):
@@ -432,7 +448,7 @@ class DAQPBackend(QPBackend):
         upper = np.minimum(np.concatenate([du_max, hi]), _BIG)
         lower = np.maximum(np.concatenate([-du_max, lo]), -_BIG)
         try:
-            x, _, exitflag, info = self._solve(np.ascontiguousarray(Y), gamma, np.ascontiguousarray(C), upper, lower,
+            x, _, exitflag, info = self._solve(np.ascontiguousarray(Y), gamma, np.array(C, order="C"), upper, lower,
                                                primal_tol=self.primal_tol)
         except Exception as exc:  # the solver's own error: report, never raise
             return fallback(problem, f"daqp: {exc}", 0, time.perf_counter() - start)
