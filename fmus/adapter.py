@@ -139,6 +139,10 @@ class BlockSlave(Fmi2Slave):
         self._failed = False
         self._start_time = 0.0
         self._register()
+        # value reference -> (which dict, key) of every Real, for the fast paths of get_real/set_real
+        sources = {"parameter": 0, "input": 1, "output": 2}
+        self._real_src = {vr: (sources[v.causality.name], v.name) for vr, v in self.vars.items() if isinstance(v, Real)}
+        self._real_dst = {vr: src for vr, src in self._real_src.items() if src[0] < 2}
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
@@ -301,8 +305,12 @@ class BlockSlave(Fmi2Slave):
             return None
 
     def get_real(self, vrs):
-        out = self._guard("fmi2GetReal", super().get_real, vrs)
-        return out if out is not None else [math.nan] * len(vrs)
+        try:
+            dicts = (self._values, self._in, self._out)
+            return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
+        except Exception:  # not a Real, or unknown: the checked path logs why
+            out = self._guard("fmi2GetReal", super().get_real, vrs)
+            return out if out is not None else [math.nan] * len(vrs)
 
     def get_integer(self, vrs):
         out = self._guard("fmi2GetInteger", super().get_integer, vrs)
@@ -317,7 +325,14 @@ class BlockSlave(Fmi2Slave):
         return out if out is not None else [""] * len(vrs)
 
     def set_real(self, vrs, values):
-        self._guard("fmi2SetReal", super().set_real, vrs, values)
+        try:
+            targets = [self._real_dst[vr] for vr in vrs]
+        except (KeyError, TypeError):  # an output, not a Real, or unknown: the checked path logs why
+            self._guard("fmi2SetReal", super().set_real, vrs, values)
+            return
+        dicts = (self._values, self._in)
+        for (k, n), v in zip(targets, values):
+            dicts[k][n] = v
 
     def set_integer(self, vrs, values):
         self._guard("fmi2SetInteger", super().set_integer, vrs, values)

@@ -36,17 +36,21 @@ def vector(values: Mapping[str, float], keys: Sequence[str]) -> np.ndarray:
 
 def scatter(out: dict, keys: Sequence[str], vec) -> None:
     """Write the entries of ``vec`` into ``out`` under ``keys`` as Python floats."""
-    for k, v in zip(keys, vec):
-        out[k] = float(v)
+    out.update(zip(keys, np.asarray(vec, dtype=float).tolist()))
 
 
 def check_finite(inputs: Mapping[str, float], keys: Sequence[str]) -> None:
     """Raise ValueError naming the first input in ``keys`` that is missing, NaN or infinite."""
-    for k in keys:
+    try:
+        if all(map(math.isfinite, (inputs[k] for k in keys))):
+            return
+    except (KeyError, TypeError):
+        pass
+    for k in keys:  # find and name the culprit
         if k not in inputs:
             raise ValueError(f"input {k!r} is missing")
         v = inputs[k]
-        if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
             raise ValueError(f"input {k} = {v!r} is invalid: must be a finite number")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -39,7 +40,7 @@ def friction_matrix(robot: RobotParams) -> np.ndarray:
 
 def saturate(tau: np.ndarray, tau_max: float) -> np.ndarray:
     """sat(tau) of Eq. (30): each torque clipped to ``[-tau_max, tau_max]``."""
-    return np.clip(tau, -tau_max, tau_max)
+    return np.minimum(np.maximum(tau, -tau_max), tau_max)
 
 
 class WheelModel:
@@ -72,8 +73,8 @@ class Disturbance:
         if p.kind == "none":
             return np.zeros(N_WHEELS)
         if p.kind == "paper":
-            s, c = np.sin(p.omega * t), np.cos(p.omega * t)
-            return p.amplitude * np.array([-s, s, -c, c])
+            s, c = p.amplitude * math.sin(p.omega * t), p.amplitude * math.cos(p.omega * t)
+            return np.array([-s, s, -c, c])
         return self._amplitudes * np.sin(p.omega * t + self._phases) + self._offsets
 
 

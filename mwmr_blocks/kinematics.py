@@ -5,6 +5,8 @@ Wheel order 1..4 = front-left, front-right, rear-left, rear-right; roller angle 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .params import RobotParams
@@ -46,9 +48,11 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def world_velocity(theta: float, body_velocity: np.ndarray) -> np.ndarray:
+def world_velocity(theta: float, body_velocity) -> np.ndarray:
     """Eq. (4): ``[x_dot, y_dot, theta_dot] = Rot(theta) v``."""
-    return rotation(theta) @ body_velocity
+    vx, vy, omega = np.asarray(body_velocity, dtype=float).tolist()
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([c * vx - s * vy, s * vx + c * vy, omega])
 
 
 def constraint_residual(q_dot: np.ndarray) -> np.ndarray:

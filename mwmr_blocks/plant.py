@@ -48,10 +48,15 @@ class Plant(Block):
 
     def derivative(self, t: float, z: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29)."""
-        theta, w = z[2], z[3:]
-        pose_dot = world_velocity(theta, self.J @ w)
-        w_dot = self.model.acceleration(w, tau, self.disturbance(t))
-        return np.concatenate((pose_dot, w_dot))
+        return self._derivative(t, z, self.model.M_inv @ saturate(tau, self.robot.tau_max))
+
+    def _derivative(self, t: float, z: np.ndarray, drive: np.ndarray) -> np.ndarray:
+        """:meth:`derivative` with the torque term ``M^-1 sat(tau)`` (constant over a step) given."""
+        w = z[3:]
+        out = np.empty(7)
+        out[:3] = world_velocity(z[2], self.J @ w)  # Eq. (4): Rot(theta) J w
+        out[3:] = drive - self.model.M_inv_H @ w + self.disturbance(t)  # Eq. (29)
+        return out
 
     def initial_state(self) -> State:
         p = self.params
@@ -74,9 +79,9 @@ class Plant(Block):
 
     def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
         self._check_step(inputs, dt)
-        tau = vector(inputs, TORQUES)
-        z = integrate(lambda s, z: self.derivative(s, z, tau), t, state["z"], dt,
+        tau_sat = saturate(vector(inputs, TORQUES), self.robot.tau_max)
+        drive = self.model.M_inv @ tau_sat
+        z = integrate(lambda s, z: self._derivative(s, z, drive), t, state["z"], dt,
                       self.params.method, self.params.substeps)
-        tau_sat = saturate(tau, self.robot.tau_max)
         new = {"z": z, "tau_sat": tau_sat}
         return new, self._outputs(t + dt, z, tau_sat)

@@ -14,6 +14,8 @@ from ctypes import byref
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
+import numpy as np
+
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
@@ -193,6 +195,43 @@ class FMUComponent:
                 self.slave.freeInstance()
             except Exception:  # pragma: no cover - best effort on the way out
                 pass
+
+    # -- the hot path -------------------------------------------------------------------------------
+    def bind_step(self, in_vrs: Sequence[int], out_vrs: Sequence[int]) -> None:
+        """Prepare :meth:`step`: fixed value-reference and value buffers, and FMPy's ctypes functions of
+        this FMU (the ones ``FMU2Slave`` calls, with their argument types) called without FMPy's
+        per-call wrapper.  Statuses are checked exactly as in :meth:`_call`."""
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        dll = self.slave.dll
+        self._f_set, self._f_get, self._f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        self._n_in, self._n_out = len(in_vrs), len(out_vrs)
+        self._in_vr = (fmi2ValueReference * self._n_in)(*in_vrs)
+        self._in_val = (fmi2Real * max(self._n_in, 1))()
+        self._in_np = np.ctypeslib.as_array(self._in_val)[: self._n_in]
+        self._out_vr = (fmi2ValueReference * self._n_out)(*out_vrs)
+        self._out_val = (fmi2Real * max(self._n_out, 1))()
+        self._out_np = np.ctypeslib.as_array(self._out_val)[: self._n_out]
+
+    def _status(self, call: str, status: int, seen: int) -> None:
+        if status > 1:  # worse than fmi2Warning
+            name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+            raise ComponentError(self.name, call, self.time, name, self.messages)
+        n_new = min(self._n_logged - seen, len(self.messages))
+        if n_new and any(m.startswith(("[ERROR]", "[FATAL]")) for m in self.messages[len(self.messages) - n_new:]):
+            raise ComponentError(self.name, call, self.time, "OK with a logged error", self.messages)
+
+    def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
+        """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers."""
+        c = self.slave.component
+        self.time = t
+        seen = self._n_logged
+        if self._n_in:
+            self._in_np[:] = inputs
+            self._status("fmi2SetReal", self._f_set(c, self._in_vr, self._n_in, self._in_val), seen)
+        self._status("fmi2DoStep", self._f_step(c, t, h, 1), seen)
+        self._status("fmi2GetReal", self._f_get(c, self._out_vr, self._n_out, self._out_val), seen)
+        return self._out_np.copy()
 
     # -- state ----------------------------------------------------------------------------------------
     def get_state(self):

@@ -106,12 +106,11 @@ class FMPyRuntime:
         self._guard("fmi2SetReal/Integer/String", self.c.set_parameters, self.parameters)
         self._guard("fmi2ExitInitializationMode", self.c.exit_initialization)
         self.initialized = True
+        self.c.bind_step(self.in_vrs, self.out_vrs)
         return np.array(self._guard("fmi2GetReal", self.c.get_real, self.out_vrs))
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
-        self._guard("fmi2SetReal", self.c.set_real, self.in_vrs, inputs.tolist())
-        self._guard("fmi2DoStep", self.c.do_step, t, h)
-        return np.array(self._guard("fmi2GetReal", self.c.get_real, self.out_vrs))
+        return self._guard("fmi2DoStep", self.c.step, t, h, inputs)
 
     def close(self) -> None:
         try:
