@@ -138,6 +138,7 @@ class BlockSlave(Fmi2Slave):
         self._initialized = False
         self._failed = False
         self._start_time = 0.0
+        self._in_init = False
         self._register()
         # value reference -> (which dict, key) of every Real, for the fast paths of get_real/set_real
         sources = {"parameter": 0, "input": 1, "output": 2}
@@ -209,7 +210,21 @@ class BlockSlave(Fmi2Slave):
     def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
         self._start_time = float(start_time)
 
+    def enter_initialization_mode(self) -> None:
+        self._in_init = True
+
+    def _preview_initial_outputs(self) -> None:
+        """In initialisation mode the outputs (initial="calculated") follow from the parameters set so far:
+        hosts such as libcosim read them there to initialise the connected inputs.  A parameter that is
+        not (yet) valid leaves them as they are; it is reported when initialisation ends."""
+        try:
+            self._ensure_block()
+            self._out.update(self._block.initial_outputs(self._block.initial_state(), self._start_time))
+        except Exception:
+            pass
+
     def exit_initialization_mode(self) -> None:
+        self._in_init = False
         try:
             self._ensure_block()
             self._state = self._block.initial_state()
@@ -305,6 +320,8 @@ class BlockSlave(Fmi2Slave):
             return None
 
     def get_real(self, vrs):
+        if self._in_init:
+            self._preview_initial_outputs()
         try:
             dicts = (self._values, self._in, self._out)
             return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]

@@ -27,6 +27,9 @@ QUICK_SCALING = (1, 2, 4)
 SCALING_STOP = 10.0
 QUICK_SCALING_STOP = 1.0
 QUICK_PAPER_STOP = 5.0
+#: QPs measured per size (the first ones of the paper sequence): the large stacked problems are slow in
+#: the reference back ends, so they are timed on fewer samples (their p99 is then close to their max).
+SAMPLES_PER_SIZE = {1: None, 4: None, 16: 200, 64: 50}
 
 
 def make_backend(name: str):
@@ -82,7 +85,8 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
             t_stacked, t_sep = [], []
             warm_s = (np.zeros(0), np.zeros(0))
             warm = [(np.zeros(0), np.zeros(0))] * n
-            for x, u_prev, v_l in sequence:
+            limit = SAMPLES_PER_SIZE.get(n)
+            for x, u_prev, v_l in sequence[:limit]:
                 xs = (x[None, :] + pert).reshape(-1)
                 us = np.tile(u_prev, n)
                 t0 = time.perf_counter()

@@ -39,7 +39,7 @@ def _run(args) -> int:
     out = Path(args.out or Path("out") / system.name)
     result = run(system, engine=args.engine, fmu_dir=args.fmu_dir)
     metrics = write_run(result, out)
-    print(f"{system.name}: engine {args.engine}, coupling {system.coupling}, "
+    print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
           f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s -> {out}")
     for f in metrics.get("followers", []):
         t3 = f["table3"]
@@ -70,6 +70,19 @@ def _compare(args) -> int:
     return 0
 
 
+def _export_ssp(args) -> int:
+    from .scenarios import resolve
+    from .ssp import export_ssp
+
+    try:
+        system = resolve(args.scenario)
+    except ValueError as exc:
+        print(f"mwmr export-ssp: {exc}", file=sys.stderr)
+        return 2
+    print(export_ssp(system, args.out, args.fmu_dir))
+    return 0
+
+
 def _bench(args) -> int:
     from .bench import main as bench_main
 
@@ -90,7 +103,8 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a scenario (paper, paper-euler, formation) or a system file (TOML)")
     p.add_argument("scenario", metavar="SCENARIO_OR_FILE")
     p.add_argument("--controller", choices=("eso-asmc", "smc", "ratsmc"), help="wheel controller of every follower")
-    p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy", help="fmpy (FMUs, default) or direct")
+    p.add_argument("--engine", choices=("fmpy", "direct", "libcosim"), default="fmpy",
+                   help="fmpy (FMUs through FMPy, default), direct (blocks in-process) or libcosim (OSP libcosim via SSP)")
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
                    help="coupling scheme (default: the scenario's, gauss-seidel for the built-ins)")
     p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy", "daqp"), help="QP back end of every MPC")
@@ -109,6 +123,12 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", default="build/fmus")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_compare)
+
+    p = sub.add_parser("export-ssp", help="export a scenario or system file as an SSP 1.0 archive with its FMUs")
+    p.add_argument("scenario", metavar="SCENARIO_OR_FILE")
+    p.add_argument("--out", required=True, help="the .ssp file to write")
+    p.add_argument("--fmu-dir", default="build/fmus")
+    p.set_defaults(func=_export_ssp)
 
     p = sub.add_parser("bench", help="benchmarks: MPC step per QP back end, co-simulation overhead, scaling")
     p.add_argument("--quick", action="store_true", help="a short run (smoke test; figures not representative)")

@@ -24,7 +24,11 @@ import numpy as np
 
 from .system import COUPLINGS, System
 
-ENGINES = ("fmpy", "direct")
+ENGINES = ("fmpy", "direct", "libcosim")
+#: libcosim counts time in integer nanoseconds.
+NS = 1_000_000_000
+#: Samples requested from libcosim's time-series observer when reading the initial outputs.
+LIBCOSIM_SAMPLE_WINDOW = 10_000
 
 
 class StepFailure(RuntimeError):
@@ -185,6 +189,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
     if system.coupling not in COUPLINGS:
         raise ValueError(f"coupling = {system.coupling!r} is invalid: must be one of {', '.join(COUPLINGS)}")
+    if engine == "libcosim":
+        return run_libcosim(system, fmu_dir, progress)
     start = _time.perf_counter()
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
@@ -223,6 +229,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
         data[0, 0], data[0, 1:] = t0, values
         rows = 1
         jacobi = system.coupling == "jacobi"
+        # Jacobi: outputs of a step from t to t + r h are published at t + r h (pending until then)
+        pending: list = [None] * len(runtimes)
         bar = _progress(n_steps, progress)
         for k in range(n_steps):
             t = t0 + k * h
@@ -232,7 +240,16 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
                     continue
                 dst_pos, src_pos = wiring[i]
                 inputs[i][dst_pos] = source[src_pos]
-                values[offsets[i]:offsets[i + 1]] = rt.step(t, ratios[i] * h, inputs[i])
+                out = rt.step(t, ratios[i] * h, inputs[i])
+                if jacobi:
+                    pending[i] = out
+                else:
+                    values[offsets[i]:offsets[i + 1]] = out
+            if jacobi:
+                for i in range(len(runtimes)):
+                    if pending[i] is not None and (k + 1) % ratios[i] == 0:
+                        values[offsets[i]:offsets[i + 1]] = pending[i]
+                        pending[i] = None
             data[k + 1, 0] = t0 + (k + 1) * h
             data[k + 1, 1:] = values
             rows = k + 2
@@ -256,3 +273,106 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
     status.setdefault("steps_planned", n_steps)
     return RunResult(system, engine, columns, data[:rows], status, _time.perf_counter() - start,
                      {c.name: dict(c.parameters) for c in system.components})
+
+
+# ------------------------------------------------------------------------------------------------
+def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: bool | None = None,
+                 workdir: Path | None = None) -> RunResult:
+    """Run ``system`` in OSP libcosim (libcosimpy): export it as SSP, load the archive, step it at the base
+    step and read every output after every step through a last-value observer.  libcosim couples
+    Jacobi-style whatever ``system.coupling`` says (the result's system records ``jacobi``)."""
+    import dataclasses
+    import tempfile
+
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    from .ssp import export_ssp
+    from .system import interface
+
+    start = _time.perf_counter()
+    system = dataclasses.replace(system, coupling="jacobi")
+    order = system.step_order()
+    outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
+    columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    t0, h = system.start_time, system.step
+    n_steps = int(round((system.stop_time - t0) / h))
+    data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
+    status: dict[str, Any] = {"ok": True}
+    rows = 0
+    bar = None
+    log_output_level(CosimLogLevel.WARNING)
+    with tempfile.TemporaryDirectory(prefix="mwmr_libcosim_", dir=workdir) as tmp:
+        try:
+            ssp = export_ssp(system, Path(tmp) / f"{system.name}.ssp", fmu_dir)
+            execution = CosimExecution.from_ssp_file(ssp_path=str(ssp), step_size=int(round(h * NS)))
+            observer = CosimObserver.create_last_value()
+            initial = CosimObserver.create_time_series()
+            execution.add_observer(observer)
+            execution.add_observer(initial)
+            reads = []
+            for c in order:
+                index = execution.slave_index_from_instance_name(c.name)
+                refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+                reads.append((index, [refs[o] for o in outputs[c.name]]))
+                for ref in reads[-1][1]:
+                    initial.start_time_series(index, ref, CosimVariableType.REAL)
+
+            def record(row: int, t: float) -> None:
+                data[row, 0] = t
+                col = 1
+                for index, refs in reads:
+                    vals = observer.last_real_values(index, refs)
+                    data[row, col:col + len(refs)] = vals
+                    col += len(refs)
+
+            pending = []
+            col = 1
+            for index, refs in reads:
+                for ref in refs:
+                    pending.append((index, ref, col))
+                    col += 1
+            bar = _progress(n_steps, progress)
+            for k in range(n_steps):
+                if not execution.step(1):
+                    raise StepFailure("libcosim", "step", t0 + k * h, _libcosim_error())
+                if pending:
+                    # libcosim initialises the FMUs in the first step; the time-series observer holds each
+                    # initial output (sample 0) once its slave has completed a step: copy it, stop its series
+                    data[0, 0] = t0
+                    for item in list(pending):
+                        index, ref, col = item
+                        # (libcosimpy returns nothing when asked for fewer samples than the slave's
+                        # decimation spans, so ask for a generous count)
+                        samples = initial.time_series_real_samples(index, ref, from_step=0,
+                                                                   sample_count=LIBCOSIM_SAMPLE_WINDOW)
+                        if samples[1] and samples[1][0] == 0:
+                            data[0, col] = samples[2][0]
+                            initial.stop_time_series(index, ref, CosimVariableType.REAL)
+                            pending.remove(item)
+                record(k + 1, t0 + (k + 1) * h)
+                rows = k + 2
+                if bar is not None and k % 100 == 0:
+                    bar.update(min(100, n_steps - k))
+        except StepFailure as exc:
+            status = {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time,
+                      "message": exc.message}
+        except Exception as exc:
+            status = {"ok": False, "component": None, "call": None, "time": None,
+                      "message": f"{type(exc).__name__}: {exc}"}
+        finally:
+            if bar is not None:
+                bar.close()
+    status.setdefault("steps_done", max(rows - 1, 0))
+    status.setdefault("steps_planned", n_steps)
+    return RunResult(system, "libcosim", columns, data[:rows], status, _time.perf_counter() - start,
+                     {c.name: dict(c.parameters) for c in system.components})
+
+
+def _libcosim_error() -> str:
+    from libcosimpy._internal import get_last_error_message
+
+    msg = get_last_error_message()
+    return msg.decode() if isinstance(msg, bytes) else str(msg)

@@ -33,7 +33,8 @@ Every error in a file names the file, the entry and what is wrong (:class:`Syste
 Coupling: ``gauss-seidel`` (the default) steps the components in ``order`` (default: MPCs, wheel
 controllers, plants, leaders; the samplers first, so that every component reads the values of the same
 instant and the loop equals a monolithic forward simulation); ``jacobi`` steps every component on the
-outputs of the previous communication point (what OSP libcosim does).
+outputs of the previous communication point, and a component stepping from t to t + r h publishes its
+outputs at t + r h (what OSP libcosim does; for r = 1 the two schemes differ by one step of delay).
 """
 
 from __future__ import annotations
