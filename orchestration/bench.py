@@ -167,9 +167,8 @@ def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir="build/fm
     slope, intercept = np.polyfit(n, w, 1)
     pred = slope * n + intercept
     r2 = 1 - np.sum((w - pred) ** 2) / max(np.sum((w - w.mean()) ** 2), 1e-300)
-    out["fit"] = {"per_follower_s_per_sim_s": float(slope), "intercept_s_per_sim_s": float(intercept),
-                  "r2": float(r2)}
-    return out
+    fit = {"per_follower_s_per_sim_s": float(slope), "intercept_s_per_sim_s": float(intercept), "r2": float(r2)}
+    return out, fit
 
 
 def machine() -> dict:
@@ -189,14 +188,12 @@ def machine() -> dict:
 
 def bench(quick: bool = False, fmu_dir="build/fmus", backends=BACKENDS) -> dict:
     seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
-    return {
-        "machine": machine(),
-        "quick": quick,
-        "mpc_step_us": bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES),
-        "paper": bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir),
-        "scaling": bench_scaling(QUICK_SCALING if quick else SCALING,
-                                 QUICK_SCALING_STOP if quick else SCALING_STOP, fmu_dir),
-    }
+    mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
+    paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir)
+    scaling, fit = bench_scaling(QUICK_SCALING if quick else SCALING, QUICK_SCALING_STOP if quick else SCALING_STOP,
+                                 fmu_dir)
+    return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper, "scaling": scaling,
+            "scaling_fit": fit}
 
 
 def format_table(res: dict) -> str:
@@ -213,9 +210,8 @@ def format_table(res: dict) -> str:
               "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()), "",
               "scaling (formation, FMU engine): n -> wall per simulated second"]
     for n, s in res["scaling"].items():
-        if n != "fit":
-            lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")
-    f = res["scaling"]["fit"]
+        lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")
+    f = res["scaling_fit"]
     lines.append(f"  linear fit: {f['per_follower_s_per_sim_s']:.4f} s/s per follower + {f['intercept_s_per_sim_s']:.4f}"
                  f" s/s, R^2 = {f['r2']:.4f}")
     return "\n".join(lines)
