@@ -83,6 +83,22 @@ def _export_ssp(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from .sweep import SpecError, load_spec, sweep
+
+    try:
+        spec = load_spec(args.spec)
+    except SpecError as exc:
+        print(f"mwmr sweep: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out or Path("out") / f"sweep-{spec.name}")
+    res = sweep(spec, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit, stop_time=args.stop_time,
+                fmu_dir=args.fmu_dir)
+    print(f"{spec.name}: {res['cases']} cases, {res['ran']} run now, {res['skipped']} already done, "
+          f"{res['failed_total']} failed in all; {res['wall_time_s']:.1f} s -> {res['summary']}")
+    return 0
+
+
 def _bench(args) -> int:
     from .bench import main as bench_main
 
@@ -129,6 +145,16 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="the .ssp file to write")
     p.add_argument("--fmu-dir", default="build/fmus")
     p.set_defaults(func=_export_ssp)
+
+    p = sub.add_parser("sweep", help="Monte Carlo / parameter sweep of co-simulations on dask.distributed")
+    p.add_argument("spec", metavar="SPEC.toml")
+    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, default=None, help="workers of the LocalCluster (default: one per core)")
+    p.add_argument("--out", default=None, help="output folder (default: out/sweep-<name>); rerun into it to resume")
+    p.add_argument("--limit", type=int, default=None, help="run only the first N cases")
+    p.add_argument("--stop-time", type=float, default=None, help="stop time of every case, s")
+    p.add_argument("--fmu-dir", default="build/fmus")
+    p.set_defaults(func=_sweep)
 
     p = sub.add_parser("bench", help="benchmarks: MPC step per QP back end, co-simulation overhead, scaling")
     p.add_argument("--quick", action="store_true", help="a short run (smoke test; figures not representative)")

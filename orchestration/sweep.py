@@ -1,0 +1,364 @@
+"""``mwmr sweep``: Monte Carlo and parameter sweeps of co-simulations on dask.distributed.
+
+A spec (TOML) names a base scenario and the varied quantities, each either a grid (a list of values; the
+grids are crossed) or a seeded distribution (a table ``{ uniform = [lo, hi] }``, ``{ normal = [mean, sd] }``
+or ``{ choice = [...] }``, drawn once per sample)::
+
+    [sweep]
+    name = "robustness"
+    base = "paper"            # a built-in scenario or a system file
+    samples = 100             # draws of the distributions, each crossed with every grid point
+    seed = 2021
+    engine = "fmpy"           # or "direct"
+    stop_time = 80.0          # optional
+
+    [vary]
+    controller = ["eso-asmc", "ratsmc", "smc"]
+    mass_scale = { uniform = [0.7, 1.3] }
+
+The same spec always expands to the same cases (sample s draws from a generator seeded with ``(seed, s)``, so
+every grid point sees the same draws: paired comparisons).  Each case is an independent co-simulation run on
+a dask.distributed cluster: a LocalCluster by default, or an existing scheduler by address.  Every finished
+case is written at once to ``DIR/cases/<id>.json`` (atomically, by rename) and ``DIR/summary.csv`` is
+rewritten from them (atomically too): an interrupted sweep loses no finished case, and a rerun into the same
+DIR runs only the missing ones.  A case that fails (FMU error, exception, a worker that dies) is recorded
+with its error and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Varied quantities: name -> (kind, what it changes).  Scales multiply the true plant parameters (the
+#: controllers keep the nominal ones: model mismatch); offsets add to the followers' initial state.
+QUANTITIES = {
+    "mass_scale": ("real", "true robot mass m of every plant, times this"),
+    "inertia_scale": ("real", "true yaw and wheel inertias Iz, Iw of every plant, times this"),
+    "friction_scale": ("real", "true viscous friction lambda of every plant, times this"),
+    "disturbance_scale": ("real", "disturbance amplitude of every plant (1 = the paper's)"),
+    "disturbance_omega": ("real", "disturbance angular frequency of every plant, rad/s (0.2 = the paper's)"),
+    "x0_offset": ("real", "initial x of every follower, + this, m"),
+    "y0_offset": ("real", "initial y of every follower, + this, m"),
+    "theta0": ("real", "initial heading of every follower, rad"),
+    "w0_offset": ("real", "initial wheel speeds of every follower, + this on each wheel, rad/s"),
+    "controller": ("string", "wheel controller: eso-asmc, ratsmc or smc"),
+    "qp": ("string", "QP back end: osqp, dnn, cvxpy or daqp"),
+    "n_followers": ("integer", "number of followers (the base becomes the formation scenario)"),
+}
+DISTRIBUTIONS = ("uniform", "normal", "choice")
+_SWEEP_KEYS = {"name", "base", "samples", "seed", "engine", "stop_time"}
+#: A case "succeeds" when it ran to the end and its final formation error is below this, m.
+SUCCESS_FORMATION_ERROR = 1e-3
+#: Seconds between rewrites of the progress bar.
+PROGRESS_INTERVAL = 0.5
+
+
+class SpecError(ValueError):
+    """An invalid sweep spec; the message names the file, the entry and the problem."""
+
+
+@dataclass
+class SweepSpec:
+    name: str
+    base: str
+    samples: int = 1
+    seed: int = 0
+    engine: str = "fmpy"
+    stop_time: float | None = None
+    grid: dict[str, list] = field(default_factory=dict)
+    random: dict[str, dict] = field(default_factory=dict)
+    source: str = "<spec>"
+
+
+def load_spec(path: Path | str) -> SweepSpec:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise SpecError(f"{path}: cannot be read as TOML: {exc}") from None
+    return spec_from_dict(data, str(path))
+
+
+def spec_from_dict(data: dict, source: str) -> SweepSpec:
+    def fail(entry, what):
+        raise SpecError(f"{source}: {entry}: {what}")
+
+    unknown = set(data) - {"sweep", "vary"}
+    if unknown:
+        fail("top level", f"unknown key(s) {', '.join(sorted(unknown))}")
+    head = data.get("sweep", {})
+    unknown = set(head) - _SWEEP_KEYS
+    if unknown:
+        fail("sweep", f"unknown key(s) {', '.join(sorted(unknown))}")
+    if not isinstance(head.get("base"), str):
+        fail("sweep.base", f"{head.get('base')!r} must be a scenario name or a system file")
+    samples, seed = head.get("samples", 1), head.get("seed", 0)
+    for key, v in (("samples", samples), ("seed", seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "samples" else 0):
+            fail(f"sweep.{key}", f"{v!r} must be a {'positive' if key == 'samples' else 'non-negative'} integer")
+    engine = head.get("engine", "fmpy")
+    if engine not in ("fmpy", "direct"):
+        fail("sweep.engine", f"{engine!r} must be fmpy or direct")
+    stop = head.get("stop_time")
+    if stop is not None and (isinstance(stop, bool) or not isinstance(stop, (int, float)) or stop <= 0):
+        fail("sweep.stop_time", f"{stop!r} must be a positive number")
+    grid, rand = {}, {}
+    for name, value in data.get("vary", {}).items():
+        if name not in QUANTITIES:
+            fail(f"vary.{name}", f"unknown quantity; known: {', '.join(QUANTITIES)}")
+        kind = QUANTITIES[name][0]
+        if isinstance(value, list):
+            if not value:
+                fail(f"vary.{name}", "an empty grid")
+            for v in value:
+                _check_value(fail, f"vary.{name}", kind, v)
+            grid[name] = list(value)
+        elif isinstance(value, dict):
+            if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+                fail(f"vary.{name}", f"{value!r} must be one of {{ uniform = [lo, hi] }}, {{ normal = [mean, sd] }}, "
+                                     "{ choice = [...] }")
+            dist, args = next(iter(value.items()))
+            if not isinstance(args, list) or (dist != "choice" and len(args) != 2) or not args:
+                fail(f"vary.{name}.{dist}", f"{args!r} has the wrong number of values")
+            if dist != "choice" and kind != "real":
+                fail(f"vary.{name}", f"a {dist} distribution needs a real quantity, {name} is {kind}")
+            for v in args:
+                _check_value(fail, f"vary.{name}.{dist}", kind if dist == "choice" else "real", v)
+            rand[name] = {dist: list(args)}
+        else:
+            fail(f"vary.{name}", f"{value!r} must be a list (grid) or a table (distribution)")
+    return SweepSpec(name=str(head.get("name", Path(source).stem)), base=head["base"], samples=samples, seed=seed,
+                     engine=engine, stop_time=None if stop is None else float(stop), grid=grid, random=rand,
+                     source=source)
+
+
+def _check_value(fail, entry, kind, v):
+    if kind == "string" and not isinstance(v, str):
+        fail(entry, f"{v!r} must be a string")
+    if kind == "integer" and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+        fail(entry, f"{v!r} must be a positive integer")
+    if kind == "real" and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+        fail(entry, f"{v!r} must be a finite number")
+
+
+def expand(spec: SweepSpec) -> list[dict]:
+    """The cases of a spec, in a fixed order: ``{"id": ..., "sample": s, <quantity>: value, ...}``."""
+    names = sorted(spec.grid)
+    combos = list(itertools.product(*(spec.grid[n] for n in names))) if names else [()]
+    cases = []
+    for s in range(spec.samples):
+        rng = np.random.default_rng([spec.seed, s])
+        draws = {}
+        for name in sorted(spec.random):
+            dist, args = next(iter(spec.random[name].items()))
+            if dist == "uniform":
+                draws[name] = float(rng.uniform(args[0], args[1]))
+            elif dist == "normal":
+                draws[name] = float(rng.normal(args[0], args[1]))
+            else:
+                draws[name] = args[int(rng.integers(len(args)))]
+        for combo in combos:
+            values = {**dict(zip(names, combo)), **draws}
+            key = json.dumps({"sample": s, **values}, sort_keys=True)
+            cid = f"{len(cases):05d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
+            cases.append({"id": cid, "sample": s, **values})
+    return cases
+
+
+# ------------------------------------------------------------------------------------------------
+def case_system(spec: SweepSpec, case: dict):
+    """The co-simulation system of one case."""
+    from mwmr_blocks.params import DisturbanceParams, PlantParams, RobotParams
+
+    from .scenarios import formation, resolve
+
+    system = formation(int(case["n_followers"])) if "n_followers" in case else resolve(spec.base)
+    robot, dist, plant = RobotParams(), DisturbanceParams(), PlantParams()
+    overrides: dict[str, dict] = {}
+    for c in system.components:
+        if c.fmu != "MecanumPlant":
+            continue
+        p = dict(c.parameters)
+        if "mass_scale" in case:
+            p["m"] = robot.m * case["mass_scale"]
+        if "inertia_scale" in case:
+            p["Iz"], p["Iw"] = robot.Iz * case["inertia_scale"], robot.Iw * case["inertia_scale"]
+        if "friction_scale" in case:
+            p["lam"] = robot.lam * case["friction_scale"]
+        if "disturbance_scale" in case:
+            p["dist_amplitude"] = dist.amplitude * case["disturbance_scale"]
+        if "disturbance_omega" in case:
+            p["dist_omega"] = case["disturbance_omega"]
+        if "x0_offset" in case:
+            p["x0"] = p.get("x0", plant.x0) + case["x0_offset"]
+        if "y0_offset" in case:
+            p["y0"] = p.get("y0", plant.y0) + case["y0_offset"]
+        if "theta0" in case:
+            p["theta0"] = case["theta0"]
+        if "w0_offset" in case:
+            for i, w in enumerate(plant.w0, start=1):
+                p[f"w0_{i}"] = w + case["w0_offset"]
+        c.parameters = p
+    if "controller" in case:
+        overrides["WheelController"] = {"controller": case["controller"]}
+    if "qp" in case:
+        overrides["FormationMPC"] = {"qp": case["qp"]}
+    return system.with_overrides(stop_time=spec.stop_time, parameters_by_fmu=overrides)
+
+
+def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
+    """Run one case and return its summary row; never raises (a failure is a row with its error)."""
+    start = time.perf_counter()
+    row: dict[str, Any] = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}}
+    try:
+        from .master import run
+        from .results import compute_metrics
+
+        spec = SweepSpec(**spec_dict)
+        result = run(case_system(spec, case), engine=spec.engine, fmu_dir=fmu_dir, progress=False)
+        if len(result.data) > 1:
+            fs = compute_metrics(result)["followers"]
+            first = fs[0]
+            for table in ("table3", "table2"):
+                for metric, values in first[table].items():
+                    for w, v in enumerate(values, start=1):
+                        row[f"{metric}_w{w}"] = v
+            row["formation_error_final_m"] = max(f.get("formation_error_final_m", math.nan) for f in fs)
+            row["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
+            row["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
+        row["status"] = "ok" if result.ok else "failed"
+        row["success"] = bool(result.ok and row.get("formation_error_final_m", math.inf) < SUCCESS_FORMATION_ERROR)
+        row["error"] = "" if result.ok else (f"{result.status.get('component')}: {result.status.get('call')} "
+                                            f"at t = {result.status.get('time')}: {result.status.get('message')}")
+    except Exception as exc:  # anything: recorded, the sweep goes on
+        row["status"] = "failed"
+        row["success"] = False
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+# ------------------------------------------------------------------------------------------------
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def finished_rows(out: Path) -> dict[str, dict]:
+    rows = {}
+    for f in sorted((out / "cases").glob("*.json")):
+        try:
+            row = json.loads(f.read_text())
+        except (OSError, ValueError):
+            continue  # never written completely: it is run again
+        rows[row["id"]] = row
+    return rows
+
+
+def write_summary(out: Path, rows: list[dict]) -> Path:
+    columns: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in columns:
+                columns.append(k)
+    # status, error and wall time last
+    columns = [c for c in columns if c not in ("status", "error", "wall_time_s")] + ["status", "error", "wall_time_s"]
+    from io import StringIO
+
+    buf = StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore")
+    w.writeheader()
+    for r in sorted(rows, key=lambda r: r["id"]):
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    path = out / "summary.csv"
+    _atomic_write(path, buf.getvalue())
+    return path
+
+
+def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
+          limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str = "build/fmus",
+          progress: bool | None = None) -> dict:
+    """Run the spec's cases that ``out`` does not hold yet; return counts and the summary path."""
+    import dataclasses
+
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    from fmus.build import ensure_built
+
+    if stop_time is not None:
+        spec = dataclasses.replace(spec, stop_time=float(stop_time))
+    out = Path(out)
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    cases = expand(spec)
+    if limit is not None:
+        cases = cases[:limit]
+    done = finished_rows(out)
+    todo = [c for c in cases if c["id"] not in done]
+    _atomic_write(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
+    fmu_dir = str(Path(fmu_dir).resolve())
+    if spec.engine == "fmpy":
+        ensure_built(fmu_dir)  # once, here: the workers only read them
+    spec_dict = dataclasses.asdict(spec)
+    start = time.perf_counter()
+    cluster = None
+    failures = 0
+    if todo:
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        try:
+            futures = {client.submit(run_case, spec_dict, c, fmu_dir, key=f"case-{c['id']}", pure=False): c
+                       for c in todo}
+            bar = None
+            if progress if progress is not None else sys.stderr.isatty():
+                from tqdm import tqdm
+
+                bar = tqdm(total=len(todo), unit="case", mininterval=PROGRESS_INTERVAL, file=sys.stderr)
+            for fut in as_completed(futures):
+                case = futures[fut]
+                try:
+                    row = fut.result()
+                except Exception as exc:  # the worker died or the task could not run
+                    row = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}, "status": "failed",
+                           "success": False, "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan}
+                failures += row["status"] != "ok"
+                _atomic_write(out / "cases" / f"{row['id']}.json", json.dumps(row))
+                done[row["id"]] = row
+                write_summary(out, list(done.values()))
+                if bar is not None:
+                    bar.update(1)
+            if bar is not None:
+                bar.close()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    rows = [done[c["id"]] for c in cases if c["id"] in done]
+    summary = write_summary(out, rows)
+    if rows:
+        from .sweep_figures import write_sweep_figures
+
+        write_sweep_figures(spec, rows, out / "figures")
+    return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "failed_now": failures,
+            "failed_total": sum(r["status"] != "ok" for r in rows), "wall_time_s": time.perf_counter() - start,
+            "summary": str(summary)}

@@ -1,0 +1,111 @@
+"""Sweeps on dask.distributed: expansion, failures, resume, determinism."""
+
+import csv
+
+import pytest
+
+from orchestration.sweep import SpecError, expand, spec_from_dict, sweep
+
+SPEC = {
+    "sweep": {"name": "t", "base": "paper", "samples": 1, "seed": 7, "engine": "fmpy", "stop_time": 0.5},
+    # eight cases; the last mass (negative) is invalid: that case fails at initialisation
+    "vary": {"mass_scale": [1.0, 1.1, 0.9, 1.2, 0.8, 1.05, 0.95, -1.0],
+             "disturbance_scale": {"uniform": [0.5, 2.0]}},
+}
+
+
+def _rows(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(fmu_paths):
+    return next(iter(fmu_paths.values())).parent
+
+
+@pytest.fixture(scope="module")
+def first_sweep(tmp_path_factory, fmu_dir):
+    out = tmp_path_factory.mktemp("sweep")
+    spec = spec_from_dict(SPEC, "<test>")
+    # first a part of the campaign, as if interrupted ...
+    part = sweep(spec, out, workers=2, limit=5, fmu_dir=fmu_dir, progress=False)
+    # ... then the whole of it into the same folder: it resumes
+    full = sweep(spec, out, workers=2, fmu_dir=fmu_dir, progress=False)
+    return out, part, full
+
+
+def test_a_failing_case_is_recorded_and_the_others_finish(first_sweep):
+    out, _, full = first_sweep
+    rows = _rows(out / "summary.csv")
+    assert len(rows) == 8
+    failed = [r for r in rows if r["status"] != "ok"]
+    assert len(failed) == 1 and float(failed[0]["mass_scale"]) == -1.0
+    assert "parameter m" in failed[0]["error"]
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert all(float(r["IAVE_w1"]) >= 0 and r["formation_error_final_m"] for r in ok)
+    assert full["failed_total"] == 1
+    assert (out / "figures" / "metric_distributions.png").exists()
+
+
+def test_resume_runs_only_the_missing_cases(first_sweep, fmu_dir):
+    out, part, full = first_sweep
+    assert (part["ran"], part["skipped"]) == (5, 0)
+    assert (full["ran"], full["skipped"]) == (3, 5)
+    # a case lost (never written) is run again, and only that one
+    victim = sorted((out / "cases").glob("*.json"))[2]
+    victim.unlink()
+    again = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False)
+    assert (again["ran"], again["skipped"]) == (1, 7)
+    assert len(_rows(out / "summary.csv")) == 8
+
+
+def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir):
+    out, _, _ = first_sweep
+    other = tmp_path / "again"
+    sweep(spec_from_dict(SPEC, "<test>"), other, workers=2, fmu_dir=fmu_dir, progress=False)
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]  # noqa: E731
+    assert strip(_rows(other / "summary.csv")) == strip(_rows(out / "summary.csv"))
+
+
+def test_expansion_is_deterministic_and_paired():
+    spec = spec_from_dict({"sweep": {"base": "paper", "samples": 3, "seed": 1},
+                           "vary": {"controller": ["eso-asmc", "smc"], "mass_scale": {"uniform": [0.7, 1.3]}}}, "<t>")
+    a, b = expand(spec), expand(spec)
+    assert a == b and len(a) == 6
+    # every grid point sees the same draw of a sample
+    by_sample = {}
+    for c in a:
+        by_sample.setdefault(c["sample"], set()).add(c["mass_scale"])
+    assert all(len(v) == 1 for v in by_sample.values())
+    other = expand(spec_from_dict({"sweep": {"base": "paper", "samples": 3, "seed": 2},
+                                   "vary": {"controller": ["eso-asmc", "smc"], "mass_scale": {"uniform": [0.7, 1.3]}}},
+                                  "<t>"))
+    assert [c["mass_scale"] for c in other] != [c["mass_scale"] for c in a]
+
+
+@pytest.mark.parametrize("data, expected", [
+    ({"sweep": {"base": "paper"}, "vary": {"mass": [1.0]}}, "vary.mass: unknown quantity"),
+    ({"sweep": {"base": "paper"}, "vary": {"mass_scale": {"gauss": [1, 2]}}}, "must be one of"),
+    ({"sweep": {"base": "paper"}, "vary": {"controller": {"uniform": [0, 1]}}}, "needs a real quantity"),
+    ({"sweep": {"base": "paper", "samples": 0}}, "sweep.samples"),
+    ({"sweep": {}}, "sweep.base"),
+    ({"sweep": {"base": "paper", "speed": 1}}, "unknown key(s) speed"),
+    ({"sweep": {"base": "paper"}, "vary": {"controller": [3]}}, "must be a string"),
+])
+def test_spec_errors_name_the_entry(data, expected):
+    with pytest.raises(SpecError) as err:
+        spec_from_dict(data, "spec.toml")
+    assert "spec.toml" in str(err.value) and expected in str(err.value)
+
+
+def test_example_spec_expands_to_300_cases():
+    from pathlib import Path
+
+    from orchestration.sweep import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[2] / "examples" / "robustness.toml")
+    cases = expand(spec)
+    assert len(cases) == 300
+    assert {c["controller"] for c in cases} == {"eso-asmc", "ratsmc", "smc"}
+    assert all(0.7 <= c["mass_scale"] <= 1.3 and 0.5 <= c["disturbance_scale"] <= 2.0 for c in cases)
