@@ -40,6 +40,13 @@ class StepFailure(RuntimeError):
         super().__init__(f"{component}: {call}{where}: {message}")
 
 
+def failure_status(exc: Exception) -> dict[str, Any]:
+    """The run status of a failure: component, call, time and message (None where unknown)."""
+    if isinstance(exc, StepFailure):
+        return {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time, "message": exc.message}
+    return {"ok": False, "component": None, "call": None, "time": None, "message": f"{type(exc).__name__}: {exc}"}
+
+
 # ------------------------------------------------------------------------------------------------
 class DirectRuntime:
     """A component as its block, in-process."""
@@ -255,12 +262,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
             rows = k + 2
             if bar is not None and k % 100 == 0:
                 bar.update(min(100, n_steps - k))
-    except StepFailure as exc:
-        status = {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time,
-                  "message": exc.message}
-    except Exception as exc:  # anything else: still a readable partial result
-        status = {"ok": False, "component": None, "call": None, "time": None,
-                  "message": f"{type(exc).__name__}: {exc}"}
+    except Exception as exc:  # a component failure, or anything else: still a readable partial result
+        status = failure_status(exc)
     finally:
         if bar is not None:
             bar.close()
@@ -356,12 +359,8 @@ def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: b
                 rows = k + 2
                 if bar is not None and k % 100 == 0:
                     bar.update(min(100, n_steps - k))
-        except StepFailure as exc:
-            status = {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time,
-                      "message": exc.message}
         except Exception as exc:
-            status = {"ok": False, "component": None, "call": None, "time": None,
-                      "message": f"{type(exc).__name__}: {exc}"}
+            status = failure_status(exc)
         finally:
             if bar is not None:
                 bar.close()
