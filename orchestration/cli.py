@@ -10,9 +10,16 @@ from pathlib import Path
 def _build_fmus(args) -> int:
     from fmus.build import build_all
 
+    problems = 0
     for path in build_all(Path(args.out)):
         print(path)
-    return 0
+        if args.validate:
+            from fmpy.validation import validate_fmu
+
+            found = validate_fmu(str(path))
+            problems += len(found)
+            print("  fmpy validation: " + ("no problems found" if not found else "; ".join(map(str, found))))
+    return 1 if problems else 0
 
 
 def _system_from_args(args):
@@ -114,6 +121,7 @@ def make_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("build-fmus", help="build MecanumLeader, MecanumPlant, FormationMPC and WheelController FMUs")
     p.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
+    p.add_argument("--validate", action="store_true", help="validate each FMU with fmpy (exit 1 on a problem)")
     p.set_defaults(func=_build_fmus)
 
     p = sub.add_parser("run", help="run a scenario (paper, paper-euler, formation) or a system file (TOML)")

@@ -273,6 +273,7 @@ def finished_rows(out: Path) -> dict[str, dict]:
 
 
 def write_summary(out: Path, rows: list[dict]) -> Path:
+    rows = sorted(rows, key=lambda r: r["id"])  # the same rows give the same file, whatever the finishing order
     columns: list[str] = []
     for r in rows:
         for k in r:
@@ -285,7 +286,7 @@ def write_summary(out: Path, rows: list[dict]) -> Path:
     buf = StringIO()
     w = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore")
     w.writeheader()
-    for r in sorted(rows, key=lambda r: r["id"]):
+    for r in rows:
         w.writerow({k: ("" if v is None else v) for k, v in r.items()})
     path = out / "summary.csv"
     _atomic_write(path, buf.getvalue())
