@@ -349,6 +349,10 @@ class BlockSlave(Fmi2Slave):
             return
         dicts = (self._values, self._in)
         for (k, n), v in zip(targets, values):
+            if k == 0 and self._initialized:  # variability "fixed": no change after initialisation
+                self.log(f"{self.instance_name}: fmi2SetReal refused: parameter {n} is fixed after initialisation",
+                         Fmi2Status.error)
+                continue
             dicts[k][n] = v
 
     def set_integer(self, vrs, values):

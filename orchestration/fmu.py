@@ -30,12 +30,17 @@ STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 MAX_MESSAGES = 200
 
 
+def status_name(status: int) -> str:
+    """``OK``, ``WARNING``, ``DISCARD``, ``ERROR``, ``FATAL``, ``PENDING`` (or the number)."""
+    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
+
+
 def _route_log(component, instance_name, status, category, message) -> None:
     """The one FMI logger of the process.  pythonfmu 0.7 calls the logger of the most recently instantiated
     instance of *any* pythonfmu FMU in the process (with the right instance name), so every instance shares
     this callback, which lives as long as the process (no dangling pointer after an instance is freed) and
     delivers each message to the instance it names."""
-    text = f"[{STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else status}] " \
+    text = f"[{status_name(status)}] " \
            f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
     name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
     target = _INSTANCES.get(name)
@@ -89,6 +94,27 @@ class FMUArchive:
 
     def cleanup(self) -> None:
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        drop_fmu_resource_paths(self.unzip_dir)
+
+
+def drop_fmu_resource_paths(under: str | Path | None = None) -> None:
+    """Remove from ``sys.path`` the ``resources`` folders that pythonfmu inserted for FMU instances (all of
+    them, or those below ``under``).  pythonfmu puts each instance's resources folder first on ``sys.path``
+    and never takes it out; the FMUs' private copies of ``fmus`` (without the build) and ``mwmr_blocks`` would
+    then shadow the installed packages in processes started from this one (dask workers inherit ``sys.path``)."""
+    import sys
+
+    root = None if under is None else str(Path(under).resolve())
+
+    def is_fmu_resources(p: str) -> bool:
+        path = Path(p)
+        if path.name != "resources":
+            return False
+        if root is not None:
+            return str(path.resolve()).startswith(root)
+        return (path / "slavemodule.txt").exists() or not path.exists()
+
+    sys.path[:] = [p for p in sys.path if not is_fmu_resources(p)]
 
 
 class FMUComponent:
@@ -124,15 +150,17 @@ class FMUComponent:
         try:
             result = fn(*args)
         except FMICallException as exc:
-            status = STATUS_NAMES[exc.status] if 0 <= exc.status < len(STATUS_NAMES) else str(exc.status)
-            raise ComponentError(self.name, call, self.time, status, self.messages) from None
+            raise ComponentError(self.name, call, self.time, status_name(exc.status), self.messages) from None
         except Exception as exc:
             raise ComponentError(self.name, call, self.time, type(exc).__name__ + f" ({exc})", self.messages) from None
-        n_new = min(self._n_logged - seen, len(self.messages))
-        new = self.messages[len(self.messages) - n_new:] if n_new else []
-        if any(m.startswith(("[ERROR]", "[FATAL]")) for m in new):
-            raise ComponentError(self.name, call, self.time, "OK with a logged error", self.messages)
+        self._raise_if_logged_error(call, seen)
         return result
+
+    def _raise_if_logged_error(self, call: str, seen: int) -> None:
+        """Raise ComponentError if the FMU logged an error or fatal message since message count ``seen``."""
+        n_new = min(self._n_logged - seen, len(self.messages))
+        if n_new and any(m.startswith(("[ERROR]", "[FATAL]")) for m in self.messages[len(self.messages) - n_new:]):
+            raise ComponentError(self.name, call, self.time, "OK with a logged error", self.messages)
 
     def vr(self, name: str) -> int:
         try:
@@ -215,11 +243,8 @@ class FMUComponent:
 
     def _status(self, call: str, status: int, seen: int) -> None:
         if status > 1:  # worse than fmi2Warning
-            name = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
-            raise ComponentError(self.name, call, self.time, name, self.messages)
-        n_new = min(self._n_logged - seen, len(self.messages))
-        if n_new and any(m.startswith(("[ERROR]", "[FATAL]")) for m in self.messages[len(self.messages) - n_new:]):
-            raise ComponentError(self.name, call, self.time, "OK with a logged error", self.messages)
+            raise ComponentError(self.name, call, self.time, status_name(status), self.messages)
+        self._raise_if_logged_error(call, seen)
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
         """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers."""

@@ -228,6 +228,9 @@ def test_out_of_order_calls_get_error_statuses(fmu, archives):
         with pytest.raises(ComponentError):
             c.set_real([string_vars[0].valueReference], [1.0])
         c.exit_initialization()
+        real_param = next(v for v in archives[fmu].md.modelVariables if v.type == "Real" and v.causality == "parameter")
+        with pytest.raises(ComponentError):  # a fixed parameter after initialisation
+            c.set_real([real_param.valueReference], [1.0])
         c.terminate()
         with pytest.raises(ComponentError):
             c.do_step(0.0, 0.1)  # after terminate
