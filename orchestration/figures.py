@@ -142,24 +142,26 @@ def wheel_signal(runs, f, wheel, num, var, what, unit):
 
 
 def all_figures(runs, f):
-    """(file name, Figure) for Figs. 3-32."""
-    out = [("fig03_trajectories", trajectories(runs, f)),
-           ("fig04_formation_states", formation_states(runs, f)),
-           ("fig05_mpc_increments", mpc_increments(runs, f)),
-           ("fig06_constraint3", constraint(runs, f)),
-           ("fig07_constraint3_zoom", constraint(runs, f, zoom=True))]
+    """(file name, function making the Figure) for Figs. 3-32 (made one at a time by write_figures)."""
+    out = [("fig03_trajectories", lambda: trajectories(runs, f)),
+           ("fig04_formation_states", lambda: formation_states(runs, f)),
+           ("fig05_mpc_increments", lambda: mpc_increments(runs, f)),
+           ("fig06_constraint3", lambda: constraint(runs, f)),
+           ("fig07_constraint3_zoom", lambda: constraint(runs, f, zoom=True))]
     if "eso-asmc" in runs:
-        out.append(("fig08_torques_eso_asmc", torques_eso(runs, f)))
+        out.append(("fig08_torques_eso_asmc", lambda: torques_eso(runs, f)))
     for w in (1, 2, 3, 4):
         n = 9 + 2 * (w - 1)
-        out.append((f"fig{n:02d}_torque_wheel{w}", torque_wheel(runs, f, w, n)))
-        out.append((f"fig{n + 1:02d}_torque_wheel{w}_zoom", torque_wheel(runs, f, w, n + 1, zoom=True)))
+        out.append((f"fig{n:02d}_torque_wheel{w}", lambda w=w, n=n: torque_wheel(runs, f, w, n)))
+        out.append((f"fig{n + 1:02d}_torque_wheel{w}_zoom", lambda w=w, n=n: torque_wheel(runs, f, w, n + 1, zoom=True)))
     for w in (1, 2, 3, 4):
-        out.append((f"fig{16 + w:02d}_disturbance_wheel{w}", disturbance(runs, f, w, 16 + w)))
+        out.append((f"fig{16 + w:02d}_disturbance_wheel{w}", lambda w=w: disturbance(runs, f, w, 16 + w)))
     for base, var, what, unit in ((20, "e1_", "Velocity error e1", "rad/s"), (24, "e2_", "Angle error e2", "rad"),
                                   (28, "s", "Sliding surface s", "rad/s")):
+        kind = "surface" if var == "s" else "error"
         for w in (1, 2, 3, 4):
-            out.append((f"fig{base + w:02d}_{what.split()[0].lower()}_{'surface' if var == 's' else 'error'}_wheel{w}",
+            out.append((f"fig{base + w:02d}_{what.split()[0].lower()}_{kind}_wheel{w}",
+                        lambda w=w, base=base, var=var, what=what, unit=unit:
                         wheel_signal(runs, f, w, base + w, f"{var}{w}", what, unit)))
     return out
 
@@ -168,8 +170,9 @@ def write_figures(runs, f, out_dir: Path | str) -> list[Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fig in all_figures(runs, f):
+    for name, make in all_figures(runs, f):
         path = out / f"{name}.png"
+        fig = make()
         fig.savefig(path, dpi=DPI)
         plt.close(fig)
         paths.append(path)
