@@ -4,10 +4,14 @@ Engines run the same system description:
 
 - ``fmpy``: every component is an instance of its FMU, driven through ``fmpy.fmi2.FMU2Slave``;
 - ``direct``: every component is its :mod:`mwmr_blocks` block in-process, built from the same parameters by
-  the same adapter mapping (no FMU); equal results prove that the adapters add no math.
+  the same adapter mapping (no FMU); equal results prove that the adapters add no math;
+- ``libcosim``: the system exported as SSP and run by OSP libcosim (:func:`run_libcosim`; Jacobi only).
 
 Time is ``t_k = t0 + k h`` (never accumulated).  A component whose step is ``r h`` steps at every r-th
-communication point and holds its outputs in between.  Outputs of every component are recorded at every
+communication point and holds its outputs in between.  Gauss-Seidel (the default) steps the components in
+order on the freshest values and publishes each one's outputs at once; Jacobi steps all on the values of the
+previous communication point and publishes a component's outputs at the end of its step (``t + r h``), as
+libcosim does.  Outputs of every component are recorded at every
 communication point.  On a failure the run stops, keeps the rows it has, and its status names the
 component, the call and the time; every instance is terminated and freed in all cases.
 """
