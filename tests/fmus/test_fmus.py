@@ -24,7 +24,7 @@ CASES = {
     "WheelController": ({"controller": "ratsmc", "ratsmc_K3": 4.0, "m": 310.0}, 0.01),
 }
 
-EXCLUDED = {"qp_solve_time"}  # wall-clock time: the one output that is not a function of the state
+from ..helpers import EXCLUDED  # noqa: E402 - wall-clock time: the one output that is not a function of the state
 
 
 def block_for(fmu, params):

@@ -11,12 +11,7 @@ from orchestration.ssp import export_ssp
 
 pytest.importorskip("libcosimpy")
 
-EXCLUDED = ("qp_solve_time",)
-
-
-def _comparable(result):
-    keep = [i for i, c in enumerate(result.columns) if not c.endswith(EXCLUDED)]
-    return result.data[:, [0] + [1 + i for i in keep]]
+from ..helpers import comparable as _comparable
 
 
 @pytest.fixture(scope="module")

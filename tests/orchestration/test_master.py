@@ -11,12 +11,7 @@ from orchestration.master import run
 from orchestration.scenarios import paper
 from orchestration.system import Component
 
-EXCLUDED = ("qp_solve_time",)
-
-
-def _comparable(result):
-    keep = [i for i, c in enumerate(result.columns) if not c.endswith(EXCLUDED)]
-    return result.data[:, [0] + [1 + i for i in keep]]
+from ..helpers import comparable as _comparable
 
 
 @pytest.fixture(scope="module")
