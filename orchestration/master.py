@@ -268,6 +268,9 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
                 bar.update(min(100, n_steps - k))
     except Exception as exc:  # a component failure, or anything else: still a readable partial result
         status = failure_status(exc)
+    except KeyboardInterrupt:
+        status = {"ok": False, "component": None, "call": None, "time": t0 + max(rows - 1, 0) * h,
+                  "message": "interrupted"}
     finally:
         if bar is not None:
             bar.close()

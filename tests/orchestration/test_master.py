@@ -115,3 +115,21 @@ def test_cli_run_failure_exits_non_zero(tmp_path, fmu_paths):
     assert proc.returncode == 1
     assert "p: fmi2ExitInitializationMode" in proc.stderr and "substeps" in proc.stderr
     assert (tmp_path / "o" / "run.json").exists()
+
+
+def test_interrupt_keeps_the_partial_result(monkeypatch):
+    from orchestration import master
+
+    calls = {"n": 0}
+    original = master.DirectRuntime.step
+
+    def step(self, t, h, inputs):
+        calls["n"] += 1
+        if calls["n"] > 40:
+            raise KeyboardInterrupt
+        return original(self, t, h, inputs)
+
+    monkeypatch.setattr(master.DirectRuntime, "step", step)
+    r = run(paper().with_overrides(stop_time=1.0), engine="direct", progress=False)
+    assert not r.ok and r.status["message"] == "interrupted"
+    assert 2 <= len(r.data) < 101 and np.all(np.isfinite(r.data))
