@@ -144,6 +144,9 @@ class BlockSlave(Fmi2Slave):
         sources = {"parameter": 0, "input": 1, "output": 2}
         self._real_src = {vr: (sources[v.causality.name], v.name) for vr, v in self.vars.items() if isinstance(v, Real)}
         self._real_dst = {vr: src for vr, src in self._real_src.items() if src[0] < 2}
+        # the value references of all inputs and of all outputs, in order: the master's batched calls
+        self._input_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.input]
+        self._output_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.output]
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
@@ -243,14 +246,12 @@ class BlockSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r} refused: {reason} "
                      f"(call fmi2ExitInitializationMode first)", Fmi2Status.error)
             return False
-        for name in self.BLOCK.inputs:
-            value = self._in[name]
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                self.log(f"{self.instance_name}: input {name} = {value!r} at t = {current_time!r} is not a finite "
-                         f"number; step refused", Fmi2Status.error)
-                return False
-        try:
+        try:  # the block checks its inputs: a NaN or infinite one is a ValueError that names it
             state, out = self._block.step(current_time, self._state, self._in, step_size)
+        except ValueError as exc:
+            self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} refused: {exc}",
+                     Fmi2Status.error)
+            return False
         except Exception as exc:
             self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} failed: {exc}",
                      Fmi2Status.error)
@@ -322,6 +323,8 @@ class BlockSlave(Fmi2Slave):
     def get_real(self, vrs):
         if self._in_init:
             self._preview_initial_outputs()
+        if vrs == self._output_vrs:  # all outputs: the block returns them in this order
+            return list(self._out.values())
         try:
             dicts = (self._values, self._in, self._out)
             return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
@@ -342,6 +345,9 @@ class BlockSlave(Fmi2Slave):
         return out if out is not None else [""] * len(vrs)
 
     def set_real(self, vrs, values):
+        if vrs == self._input_vrs:  # all inputs at once
+            self._in.update(zip(self.BLOCK.inputs, values))
+            return
         try:
             targets = [self._real_dst[vr] for vr in vrs]
         except (KeyError, TypeError):  # an output, not a Real, or unknown: the checked path logs why

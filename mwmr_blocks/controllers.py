@@ -15,7 +15,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .block import Block, State, names, scatter, vector
+from .block import Block, State, names, vector
 from .dynamics import N_WHEELS, friction_matrix, mass_matrix, saturate
 from .params import ControllerParams, ESOParams, RobotParams
 from .plant import WHEELS
@@ -191,12 +191,8 @@ class WheelController(Block):
         e1, e2 = w_d - w, state["e2"]
         a, s, f_hat = self.law.command(state, e1, e2, w, w_d_dot)
         tau = self.M @ a + self.H @ w
-        out: dict = {}
-        scatter(out, TAU, tau)
-        scatter(out, F_HAT, f_hat)
-        scatter(out, S, s)
-        scatter(out, E1, e1)
-        scatter(out, E2, e2)
-        new = {"e2": e2 + dt * e1, "held": np.array([out[k] for k in self.outputs])}
+        held = np.concatenate((tau, f_hat, s, e1, e2))  # in the order of self.outputs
+        out = dict(zip(self.outputs, held.tolist()))
+        new = {"e2": e2 + dt * e1, "held": held}
         new.update(self.law.advance(state, e1, s, w, tau, dt))
         return new, out

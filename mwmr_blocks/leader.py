@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Mapping
 
 import numpy as np
 
-from .block import Block, State, scatter
+from .block import Block, State
 from .dynamics import integrate
 from .kinematics import jacobian, jacobian_pinv, world_velocity
 from .params import LeaderParams, RobotParams
@@ -34,12 +35,16 @@ class Leader(Block):
         self.J = jacobian(self.robot)
         self.J_pinv = jacobian_pinv(self.robot)
         self.profile = profile
+        p = self.params
+        # (47) as w(t) = w_mean + cos(omega_ref t) w_amp, so that v(t) = J w_mean + cos(omega_ref t) J w_amp
+        self._w_mean = np.full(4, p.a)
+        self._w_amp = p.b * np.array([-1.0, 1.0, 1.0, -1.0])
+        self._v_mean, self._v_amp = self.J @ self._w_mean, self.J @ self._w_amp
 
     def wheel_speeds(self, t: float) -> np.ndarray:
         p = self.params
         if p.kind == "paper" and self.profile is None:
-            c = p.b * np.cos(p.omega_ref * t)
-            return np.array([p.a - c, p.a + c, p.a + c, p.a - c])
+            return self._w_mean + math.cos(p.omega_ref * t) * self._w_amp
         return self.J_pinv @ self.body_velocity(t)
 
     def body_velocity(self, t: float) -> np.ndarray:
@@ -47,7 +52,7 @@ class Leader(Block):
         if self.profile is not None:
             return np.asarray(self.profile(t), dtype=float)
         if p.kind == "paper":
-            return self.J @ self.wheel_speeds(t)
+            return self._v_mean + math.cos(p.omega_ref * t) * self._v_amp
         return np.asarray(p.v0) + np.asarray(p.v_amp) * np.cos(p.v_omega * t + np.asarray(p.v_phase))
 
     def initial_state(self) -> State:
@@ -55,11 +60,8 @@ class Leader(Block):
         return {"pose": np.array([p.x0, p.y0, p.theta0], dtype=float)}
 
     def _outputs(self, t: float, pose: np.ndarray) -> dict:
-        out: dict = {}
-        scatter(out, POSE, pose)
-        scatter(out, BODY_VELOCITY, self.body_velocity(t))
-        scatter(out, WHEELS, self.wheel_speeds(t))
-        return out
+        values = np.concatenate((pose, self.body_velocity(t), self.wheel_speeds(t)))
+        return dict(zip(self.outputs, values.tolist()))
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
         return self._outputs(t, state["pose"])

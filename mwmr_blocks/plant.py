@@ -6,7 +6,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .block import Block, State, names, scatter, vector
+from .block import Block, State, names, vector
 from .dynamics import Disturbance, WheelModel, integrate, saturate
 from .kinematics import jacobian, world_velocity
 from .params import DisturbanceParams, PlantParams, RobotParams
@@ -66,13 +66,8 @@ class Plant(Block):
         }
 
     def _outputs(self, t: float, z: np.ndarray, tau_sat: np.ndarray) -> dict:
-        out: dict = {}
-        scatter(out, POSE, z[:3])
-        scatter(out, BODY_VELOCITY, self.J @ z[3:])
-        scatter(out, WHEELS, z[3:])
-        scatter(out, DISTURBANCES, self.disturbance(t))
-        scatter(out, APPLIED, tau_sat)
-        return out
+        values = np.concatenate((z[:3], self.J @ z[3:], z[3:], self.disturbance(t), tau_sat))
+        return dict(zip(self.outputs, values.tolist()))
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
         return self._outputs(t, state["z"], state["tau_sat"])
