@@ -27,6 +27,8 @@ QUICK_SCALING = (1, 2, 4)
 SCALING_STOP = 10.0
 QUICK_SCALING_STOP = 1.0
 QUICK_PAPER_STOP = 5.0
+#: Repeats of the paper scenario per engine (medians are reported).
+PAPER_REPEATS = 5
 #: QPs measured per size (the first ones of the paper sequence): the large stacked problems are slow in
 #: the reference back ends, so they are timed on fewer samples (their p99 is then close to their max).
 SAMPLES_PER_SIZE = {1: None, 4: None, 16: 200, 64: 50}
@@ -131,6 +133,9 @@ def bench_paper(stop_time: float | None = None, fmu_dir="build/fmus", repeats: i
     fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
     sim = system.stop_time - system.start_time
     return {
+        "repeats": repeats,
+        "fmpy_wall_s_all": walls["fmpy"],
+        "direct_wall_s_all": walls["direct"],
         "simulated_s": sim,
         "fmpy_wall_s": fmpy_wall,
         "direct_wall_s": direct_wall,
@@ -187,11 +192,13 @@ def machine() -> dict:
 
 
 def bench(quick: bool = False, fmu_dir="build/fmus", backends=BACKENDS) -> dict:
-    seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
-    mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
-    paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir)
+    # the co-simulation figures first, while the machine is fresh (on a shared VM, minutes of solver
+    # benchmarks measurably slow what follows), each engine alternating with the other over repeats
+    paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir, repeats=1 if quick else PAPER_REPEATS)
     scaling, fit = bench_scaling(QUICK_SCALING if quick else SCALING, QUICK_SCALING_STOP if quick else SCALING_STOP,
                                  fmu_dir)
+    seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
+    mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
     return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper, "scaling": scaling,
             "scaling_fit": fit}
 
