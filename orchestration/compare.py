@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
-from .results import compute_metrics, write_run
+from .results import write_run
 from .scenarios import resolve
 
 HEADER = ("controller", "metric", "wheel1", "wheel2", "wheel3", "wheel4")
@@ -52,11 +52,11 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
                 overrides["FormationMPC"] = {"qp": qp}
             system = base.with_overrides(stop_time=stop_time, coupling=coupling, parameters_by_fmu=overrides)
             result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
-            write_run(result, out / c)
+            followers = write_run(result, out / c)["followers"]  # the metrics it wrote, computed once
             statuses[c] = result.status
-            if len(result.data) > 1:
+            if followers:
                 runs[c] = result
-                metrics[c] = compute_metrics(result)["followers"][0]
+                metrics[c] = followers[0]
     finally:
         for a in (archives or {}).values():
             a.cleanup()
