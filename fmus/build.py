@@ -151,8 +151,9 @@ def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
     return [build_fmu(name, out_dir) for name in FMU_NAMES]
 
 
-def is_stale(fmu: Path | str) -> bool:
-    """True when ``fmu`` is missing or was built from other sources than the current ones."""
+def is_stale(fmu: Path | str, current_hash: str | None = None) -> bool:
+    """True when ``fmu`` is missing or was built from other sources than the current ones
+    (``current_hash``: :func:`source_hash`, when the caller has it already)."""
     fmu = Path(fmu)
     if not fmu.is_file():
         return True
@@ -161,16 +162,17 @@ def is_stale(fmu: Path | str) -> bool:
             info = json.loads(z.read(BUILD_INFO))
     except (KeyError, zipfile.BadZipFile, ValueError):
         return True
-    return info.get("source_hash") != source_hash()
+    return info.get("source_hash") != (current_hash or source_hash())
 
 
 def ensure_built(out_dir: Path | str = DEFAULT_OUT) -> dict[str, Path]:
     """Build the FMUs in ``out_dir`` that are missing or stale; return the path of each."""
     out_dir = Path(out_dir)
     paths = {}
+    current = source_hash()  # once for the four FMUs
     for name in FMU_NAMES:
         path = out_dir / f"{name}.fmu"
-        if is_stale(path):
+        if is_stale(path, current):
             build_fmu(name, out_dir)
         paths[name] = path
     return paths
