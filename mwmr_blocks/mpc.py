@@ -115,10 +115,7 @@ class FormationMPC(Block):
         du = result.du[:3]
         u = state["u_prev"] + du
         w_d = self.J_pinv @ (v_l + u)
-        if self.params.wd_dot == "backward" and state["has_prev"] > 0:
-            w_d_dot = (w_d - state["w_d_prev"]) / Ts
-        else:
-            w_d_dot = np.zeros(4)
+        w_d_dot = self._wd_dot(w_d, state, v_l)
         out: dict = {}
         scatter(out, W_D, w_d)
         scatter(out, W_D_DOT, w_d_dot)
@@ -140,6 +137,24 @@ class FormationMPC(Block):
             "held": np.array([out[k] for k in self.outputs]),
         }
         return new, out
+
+
+    def _wd_dot(self, w_d: np.ndarray, state: State, v_l: np.ndarray) -> np.ndarray:
+        """The desired wheel acceleration held over the coming period (PAPER.md section 3, adopted).
+
+        ``backward``: ``(w_d(k) - w_d(k-1)) / Ts``.  At the first sample ``w_d(-1)`` is the one the increment
+        model (18) implies, ``J+ (v_l(t0) + u(-1))`` with ``u(-1)`` the initial ``u_prev`` (zero), unless
+        ``wd_dot_first = "zero"``, which gives zero there.  ``wd_dot = "zero"`` gives zero always."""
+        p = self.params
+        if p.wd_dot == "zero":
+            return np.zeros(4)
+        if state["has_prev"] > 0:
+            w_d_prev = state["w_d_prev"]
+        elif p.wd_dot_first == "backward":
+            w_d_prev = self.J_pinv @ (v_l + state["u_prev"])
+        else:
+            return np.zeros(4)
+        return (w_d - w_d_prev) / p.Ts
 
 
 class StackedFormationMPC:

@@ -263,6 +263,10 @@ class MPCParams(Params):
     wd_dot: str = param("backward", unit="", symbol="w_d_dot", eq="(42)",
                         doc="desired wheel acceleration: backward difference over Ts, or zero (adopted)",
                         choices=("backward", "zero"))
+    wd_dot_first: str = param("backward", unit="", symbol="w_d_dot(0)", eq="(18), (42); PAPER.md section 3",
+                              doc="w_d_dot at the first sample: backward difference from w_d(-1) = J+ (v_l(t0) + u(-1)), "
+                                  "u(-1) = 0 as the increment model (18) implies (adopted), or zero",
+                              choices=("backward", "zero"))
     eps_abs: float = param(1e-10, unit="", symbol="", eq="", doc="OSQP absolute tolerance", lo=0, lo_open=True)
     eps_rel: float = param(1e-10, unit="", symbol="", eq="", doc="OSQP relative tolerance", lo=0)
     max_iter: int = param(20000, unit="", symbol="", eq="", doc="OSQP iteration limit", lo=1, integer=True)

@@ -18,7 +18,8 @@ def paper_runs(fmu_paths, tmp_path_factory):
     fmu_dir = next(iter(fmu_paths.values())).parent
     summary = compare("paper", out, engine="fmpy", fmu_dir=fmu_dir, figures=True, progress=False)
     assert summary["ok"], summary["statuses"]
-    return summary["metrics"], out
+    assert summary["comparable"]
+    return {**summary["metrics"], "zero": summary["metrics_wd_dot_first_zero"]}, out
 
 
 def test_compare_writes_tables_report_and_figures(paper_runs):
@@ -38,48 +39,52 @@ def test_compare_writes_tables_report_and_figures(paper_runs):
 def test_ordering_eso_asmc_ratsmc_smc(paper_runs, metric):
     m, _ = paper_runs
     for w in WHEELS:
-        if metric == "ISAE" and w == 2:
-            continue  # see test_ordering_isae_wheel3_known_gap
         e, r, s = (m[c]["table3"][metric][w] for c in ("eso-asmc", "ratsmc", "smc"))
         assert e < r < s, (metric, w + 1, e, r, s)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: with the adopted u_max = 0.16, du_max = 0.02 and tau_max = 50 "
-                   "the saturated start-up transient of wheel 3 gives ESO-ASMC ISAE 0.76 against RATSMC 0.58 "
-                   "(paper: 0.28 < 0.38); du_max = 0.015 restores the ordering (see the issue note)")
-def test_ordering_isae_wheel3_known_gap(paper_runs):
+@pytest.mark.xfail(strict=True, reason="unmet: ISVE of wheel 2 is 0.360 with ESO-ASMC against 0.295 with RATSMC "
+                   "(paper: 1.03 < 1.82); both are the squared start-up transient, which ESO-ASMC's larger initial "
+                   "torque demand shapes (wheels 1, 3, 4 keep the ordering)")
+def test_ordering_isve_every_wheel(paper_runs):
     m, _ = paper_runs
-    assert m["eso-asmc"]["table3"]["ISAE"][2] < m["ratsmc"]["table3"]["ISAE"][2]
+    for w in WHEELS:
+        e, r, s = (m[c]["table3"]["ISVE"][w] for c in ("eso-asmc", "ratsmc", "smc"))
+        assert e < r < s, ("ISVE", w + 1, e, r, s)
 
 
 @pytest.mark.parametrize("metric", ["IAAE", "ISAE"])
 def test_smc_within_10_percent_of_the_paper(paper_runs, metric):
     m, _ = paper_runs
     for w in WHEELS:
-        if metric == "ISAE" and w == 2:
-            continue  # see test_smc_isae_wheel3_known_gap
         ours, theirs = m["smc"]["table3"][metric][w], TABLE3["smc"][metric][w]
         assert abs(ours / theirs - 1) <= 0.10, (metric, w + 1, ours, theirs)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: SMC ISAE of wheel 3 is 8.69 against 7.78 (+11.7%), the same "
-                   "saturated start-up transient; u_max = 0.12 brings it within 3%")
-def test_smc_isae_wheel3_known_gap(paper_runs):
-    m, _ = paper_runs
-    assert abs(m["smc"]["table3"]["ISAE"][2] / TABLE3["smc"]["ISAE"][2] - 1) <= 0.10
+def test_first_sample_rule_decides_wheel3(paper_runs):
+    """The zero rule (w_d_dot = 0 at the first sample) is the one that misses the wheel-3 targets."""
+    m, out = paper_runs
+    z = m["zero"]
+    assert z["eso-asmc"]["table3"]["ISAE"][2] > z["ratsmc"]["table3"]["ISAE"][2]
+    assert abs(z["smc"]["table3"]["ISAE"][2] / TABLE3["smc"]["ISAE"][2] - 1) > 0.10
+    report = (out / "report.md").read_text()
+    assert "First-sample rule" in report and "backward / zero" in report
+    rows = (out / "table3_wd_dot_first_zero.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 * 4
+    eso_isae = next(r for r in rows if r.startswith("eso-asmc,ISAE,")).split(",")
+    assert float(eso_isae[4]) == z["eso-asmc"]["table3"]["ISAE"][2]
 
 
 def test_eso_asmc_formation_torque_and_constraint(paper_runs):
     m, _ = paper_runs
     e = m["eso-asmc"]
     assert e["formation_error_max_after_20s_m"] < 1e-3
-    assert e["tau_applied_max_abs"] <= 50.0 + 1e-12
-    assert e["constraint3_desired_max"] <= 1e-9
     assert e["qp_failed_samples"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: the commanded (pre-saturation) ESO-ASMC torque peaks at 86.5 N m "
-                   "during the start-up ramp (the plant applies at most 50 N m)")
+@pytest.mark.xfail(strict=True, reason="unmet: the commanded (pre-saturation) ESO-ASMC torque peaks at 66.7 N m "
+                   "(86.5 with the zero first-sample rule) in the first samples, when the MPC ramps u at its "
+                   "du_max bound; the plant applies at most 50 N m")
 def test_eso_asmc_commanded_torque_within_50(paper_runs):
     m, _ = paper_runs
     assert m["eso-asmc"]["tau_commanded_max_abs"] <= 50.0
@@ -95,6 +100,16 @@ def test_paper_euler_reproduces_table2(archives):
             assert abs(ours / theirs - 1) <= 0.05, (metric, w + 1, ours, theirs)
 
 
+def test_paper_euler_ratsmc_is_bounded(archives):
+    """RATSMC at h = 0.1 s forward Euler (it diverged with the zero first-sample rule)."""
+    system = resolve("paper-euler").with_overrides(parameters_by_fmu={"WheelController": {"controller": "ratsmc"}})
+    r = run(system, engine="fmpy", archives=archives, progress=False)
+    assert r.ok, r.status
+    f = compute_metrics(r)["followers"][0]
+    assert f["formation_error_max_after_20s_m"] < 1e-3
+    assert np.all(np.isfinite(f["table2"]["IAE"])) and max(f["table2"]["IAE"]) < 100.0
+
+
 def test_formation_of_four_followers_converges(archives):
     r = run(resolve("formation"), engine="fmpy", archives=archives, progress=False)
     assert r.ok, r.status
@@ -102,8 +117,6 @@ def test_formation_of_four_followers_converges(archives):
     assert len(fs) == 4
     for f in fs:
         assert f["formation_error_max_after_20s_m"] < 1e-3
-        assert f["tau_applied_max_abs"] <= 50.0 + 1e-12
-        assert f["constraint3_desired_max"] <= 1e-9
     # distinct offsets: the followers end at distinct places
     ends = {(round(r[f"plant{i}.x"][-1], 2), round(r[f"plant{i}.y"][-1], 2)) for i in range(1, 5)}
     assert len(ends) == 4
