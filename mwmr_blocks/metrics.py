@@ -57,16 +57,37 @@ def table3(t, e1, e2, rule: str = "left") -> dict[str, np.ndarray]:
     }
 
 
-def convergence_time(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> np.ndarray:
-    """Last time at which ``|error|`` exceeds ``threshold``, per column (``t[0]`` if it never does)."""
+#: Reasons a convergence time is not available (:func:`convergence`).
+IN_BAND_FROM_START = "never left the band: |error| <= threshold at every sample"
+NOT_CONVERGED = "not converged by the end of the run: |error| > threshold at the last sample"
+
+
+def convergence(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> tuple[np.ndarray, list[str | None]]:
+    """Convergence time of Table 2 per column: the last time at which ``|error|`` exceeds ``threshold``
+    (the project's definition, PAPER.md section 5), and a reason where it is not defined.
+
+    Returns ``(times, reasons)``: ``times[i]`` is NaN and ``reasons[i]`` one of :data:`IN_BAND_FROM_START`
+    (the error never exceeds the threshold: there is no transient to time) or :data:`NOT_CONVERGED` (it still
+    exceeds it at the last sample, so the run is too short to tell); otherwise ``reasons[i]`` is None."""
     t, v = _series(t, error)
     above = np.abs(v) > threshold
-    out = np.full(v.shape[1], t[0])
+    times = np.full(v.shape[1], np.nan)
+    reasons: list[str | None] = []
     for i in range(v.shape[1]):
         idx = np.nonzero(above[:, i])[0]
-        if idx.size:
-            out[i] = t[idx[-1]]
-    return out
+        if not idx.size:
+            reasons.append(IN_BAND_FROM_START)
+        elif idx[-1] == len(t) - 1:
+            reasons.append(NOT_CONVERGED)
+        else:
+            times[i] = t[idx[-1]]
+            reasons.append(None)
+    return times, reasons
+
+
+def convergence_time(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> np.ndarray:
+    """The times of :func:`convergence` (NaN where not defined; the reasons say why)."""
+    return convergence(t, error, threshold)[0]
 
 
 def table2(t, f, f_hat, threshold: float = CONVERGENCE_THRESHOLD, rule: str = "left") -> dict[str, np.ndarray]:

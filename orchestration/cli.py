@@ -36,7 +36,7 @@ def _system_from_args(args):
 
 def _run(args) -> int:
     from .master import run
-    from .results import write_run
+    from .results import summary_lines, write_run
 
     try:
         system = _system_from_args(args)
@@ -48,10 +48,8 @@ def _run(args) -> int:
     metrics = write_run(result, out)
     print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
           f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s -> {out}")
-    for f in metrics.get("followers", []):
-        t3 = f["table3"]
-        print(f"  {f['components']['ctrl']} ({f['controller']}): IAVE {_fmt(t3['IAVE'])}  IAAE {_fmt(t3['IAAE'])}"
-              f"  formation error after 20 s <= {f.get('formation_error_max_after_20s_m', float('nan')):.2e} m")
+    for line in summary_lines(metrics):
+        print(line)
     if not result.ok:
         s = result.status
         print(f"mwmr run: FAILED: {s.get('component')}: {s.get('call')} at t = {s.get('time')}: {s.get('message')}"
@@ -66,11 +64,13 @@ def _compare(args) -> int:
     out = Path(args.out or Path("out") / f"compare-{args.scenario.replace('/', '_')}")
     try:
         summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir, stop_time=args.stop_time,
-                          qp=args.qp, coupling=args.coupling, figures=not args.no_figures)
+                          qp=args.qp, coupling=args.coupling, figures=not args.no_figures,
+                          variant=not args.no_variant)
     except ValueError as exc:
         print(f"mwmr compare: {exc}", file=sys.stderr)
         return 2
-    print((out / "report.md").read_text())
+    for line in summary["summary"]:
+        print(line)
     if not summary["ok"]:
         print(f"mwmr compare: a run failed (see {out}/report.md)", file=sys.stderr)
         return 1
@@ -112,10 +112,6 @@ def _bench(args) -> int:
     return bench_main(args.quick, args.json, args.fmu_dir)
 
 
-def _fmt(values) -> str:
-    return " ".join(f"{v:.3g}" for v in values)
-
-
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="mwmr", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -146,6 +142,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--stop-time", type=float, default=None)
     p.add_argument("--fmu-dir", default="build/fmus")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--no-variant", action="store_true",
+                   help="skip the three runs with wd_dot_first = zero shown beside the adopted rule")
     p.set_defaults(func=_compare)
 
     p = sub.add_parser("export-ssp", help="export a scenario or system file as an SSP 1.0 archive with its FMUs")

@@ -63,6 +63,11 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
     out["table3"] = {k: v.tolist() for k, v in M.table3(t, e1, e2).items()}
     out["table2"] = {k: v.tolist() for k, v in M.table2(t, f_true, f_hat, threshold).items()}
     out["convergence_threshold"] = threshold
+    # every metric that is not a number says why (metrics.json writes NaN as null)
+    not_available: dict[str, object] = {}
+    reasons = M.convergence(t, f_true - f_hat, threshold)[1]
+    if any(reasons):
+        not_available["table2.convergence_time"] = reasons
     if mpc is not None:
         lx, ly = sampled(result, f"{mpc}.lx")[:-1], sampled(result, f"{mpc}.ly")[:-1]
         given, default = result.parameters.get(mpc, {}), MPCParams().offset
@@ -70,8 +75,14 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
         err = np.hypot(lx - offset[0], ly - offset[1])
         after = t[:-1] >= SETTLING_TIME
         w_d = wheel_matrix(result, mpc, "w_d", shift=True)[:-1]
-        out["formation_error_final_m"] = float(err[-1]) if len(err) else math.nan
-        out["formation_error_max_after_20s_m"] = float(err[after].max()) if after.any() else math.nan
+        out["formation_error_final_m"] = float(err[-1])
+        out["formation_error_max_m"] = float(err.max())
+        if after.any():
+            out["formation_error_max_after_20s_m"] = float(err[after].max())
+        else:
+            out["formation_error_max_after_20s_m"] = math.nan
+            not_available["formation_error_max_after_20s_m"] = (
+                f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(t[-1]):g} s")
         out["constraint3_desired_max"] = float(np.abs(w_d @ np.array([1.0, 1.0, -1.0, -1.0])).max())
         status = sampled(result, f"{mpc}.qp_status")[:-1]
         out["qp_failed_samples"] = int(np.sum(status == 2))
@@ -79,7 +90,47 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
     out["constraint3_actual_max"] = float(np.abs(w @ np.array([1.0, 1.0, -1.0, -1.0])).max())
     out["tau_commanded_max_abs"] = float(np.abs(tau).max()) if tau.size else math.nan
     out["tau_applied_max_abs"] = float(np.abs(tau_sat).max()) if tau_sat.size else math.nan
+    out["not_available"] = not_available
     return out
+
+
+#: Units of the per-wheel metrics (e1 in rad/s, e2 in rad, f in rad/s^2, integrated over s).
+METRIC_UNITS = {"IAVE": "rad", "ISVE": "rad^2/s", "IAAE": "rad s", "ISAE": "rad^2 s",
+                "convergence_time": "s", "IAE": "rad/s", "ISE": "rad^2/s^3"}
+
+
+def _cell(value, reason=None, unit="") -> str:
+    if value is None or not math.isfinite(value):
+        return "n/a" + (f" ({reason})" if reason else "")
+    return f"{value:.3g}" + (f" {unit}" if unit else "")
+
+
+def summary_lines(metrics: dict) -> list[str]:
+    """A short, labelled table per follower (Table 3 and Table 2 per wheel, formation error, torque)."""
+    lines = []
+    for i, f in enumerate(metrics.get("followers", []), 1):
+        na = f.get("not_available", {})
+        comps = f["components"]
+        lines.append(f"follower {i} ({comps['mpc']}, {comps['ctrl']}, {comps['plant']}; {f['controller']})")
+        lines.append(f"  {'metric':<17}{'unit':<11}" + "".join(f"{'wheel ' + str(w):>11}" for w in WHEELS))
+        rows = [(k, f["table3"][k], None) for k in f["table3"]]
+        rows += [(k, f["table2"][k], na.get(f"table2.{k}")) for k in f["table2"]]
+        short = {M.IN_BAND_FROM_START: "in band", M.NOT_CONVERGED: "not conv."}
+        for key, values, reasons in rows:
+            cells = []
+            for w, v in enumerate(values):
+                r = reasons[w] if reasons else None
+                cells.append(f"{short.get(r, 'n/a') if r else _cell(v):>11}")
+            lines.append(f"  {key:<17}{METRIC_UNITS[key]:<11}" + "".join(cells))
+        for r in sorted({r for r in na.get("table2.convergence_time", []) if r}):
+            lines.append(f"  ({short[r]}: {r})")
+        if "formation_error_final_m" in f:
+            lines.append(f"  formation error: final {_cell(f['formation_error_final_m'], unit='m')}, max "
+                         f"{_cell(f['formation_error_max_m'], unit='m')}, max after {SETTLING_TIME:g} s "
+                         f"{_cell(f['formation_error_max_after_20s_m'], na.get('formation_error_max_after_20s_m'), 'm')}")
+        lines.append(f"  max applied torque {_cell(f['tau_applied_max_abs'], unit='N m')} "
+                     f"(commanded {_cell(f['tau_commanded_max_abs'], unit='N m')})")
+    return lines
 
 
 def compute_metrics(result, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
@@ -124,7 +175,8 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(result, out / "results.csv")
-    metrics = compute_metrics(result) if len(result.data) > 1 else {"followers": [], "complete": False}
+    metrics = (compute_metrics(result) if len(result.data) > 1 else
+               {"followers": [], "complete": False, "not_available": "the run recorded no step: no metric"})
     run_info = {
         "scenario": result.system.name,
         "system": result.system.to_dict(),

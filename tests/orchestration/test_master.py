@@ -102,7 +102,28 @@ def test_cli_run_writes_result_files(tmp_path, fmu_paths):
     assert info["parameters"]["ctrl1"]["controller"] == "smc"
     assert info["parameters"]["mpc1"]["qp"] == "dnn"
     metrics = json.loads((out / "metrics.json").read_text())
-    assert set(metrics["followers"][0]["table3"]) == {"IAVE", "ISVE", "IAAE", "ISAE"}
+    f = metrics["followers"][0]
+    assert set(f["table3"]) == {"IAVE", "ISVE", "IAAE", "ISAE"}
+    # a 1 s run: no nan printed; every null in metrics.json is explained under not_available
+    assert "nan" not in proc.stdout.lower()
+    assert "formation error: final" in proc.stdout and "wheel 4" in proc.stdout
+    assert f["formation_error_max_after_20s_m"] is None
+    assert "run ends at 1 s" in f["not_available"]["formation_error_max_after_20s_m"]
+    assert isinstance(f["formation_error_final_m"], float)
+    for k, reason in zip(f["table2"]["convergence_time"], f["not_available"].get("table2.convergence_time", [None] * 4)):
+        assert (k is None) == (reason is not None), (k, reason)
+    nulls = [k for k, v in f.items() if v is None]
+    assert set(nulls) <= set(f["not_available"]), nulls
+
+
+def test_convergence_time_says_why_it_is_missing():
+    from mwmr_blocks import metrics as M
+
+    t = np.linspace(0.0, 1.0, 11)
+    err = np.column_stack([np.zeros(11), np.ones(11), np.r_[np.ones(5), np.zeros(6)]])
+    times, reasons = M.convergence(t, err, 0.5)
+    assert reasons == [M.IN_BAND_FROM_START, M.NOT_CONVERGED, None]
+    assert np.isnan(times[:2]).all() and times[2] == pytest.approx(0.4)
 
 
 def test_cli_run_failure_exits_non_zero(tmp_path, fmu_paths):
