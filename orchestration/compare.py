@@ -3,81 +3,154 @@
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
+
+from mwmr_blocks.metrics import IN_BAND_FROM_START, NOT_CONVERGED
+from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
 from .results import write_run
-from .scenarios import resolve
+from .scenarios import PAPER_STOP, resolve
 
 HEADER = ("controller", "metric", "wheel1", "wheel2", "wheel3", "wheel4")
 
 
 def _write_table(path: Path, rows: list[tuple]) -> None:
+    """One row per controller and metric; a value that is not available (NaN) is an empty cell."""
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(HEADER)
         for controller, metric, values in rows:
-            w.writerow([controller, metric, *(repr(float(v)) for v in values)])
+            w.writerow([controller, metric, *(repr(float(v)) if math.isfinite(v) else "" for v in values)])
 
 
-def _md_table(title: str, ours: dict, paper: dict, controllers, metric_names) -> list[str]:
+def _value(v: float, reason: str | None = None) -> str:
+    if math.isfinite(v):
+        return f"{v:.3g}"
+    return {IN_BAND_FROM_START: "in band", NOT_CONVERGED: "not conv."}.get(reason, "n/a")
+
+
+def _md_table(title: str, ours: dict, paper: dict | None, controllers, metric_names, notes: dict | None = None,
+              beside: dict | None = None) -> list[str]:
+    """Markdown table: ``ours / paper (ratio)`` per cell, ``ours`` alone without ``paper``, or
+    ``ours / beside`` when ``beside`` (a variant) is given."""
     lines = [f"### {title}", "", "| controller | metric | wheel 1 | wheel 2 | wheel 3 | wheel 4 |", "|---|---|---|---|---|---|"]
     for c in controllers:
         if c not in ours:
             continue
         for m in metric_names:
+            reasons = (notes or {}).get(c, {}).get(f"table2.{m}") or [None] * 4
             cells = []
             for w in range(4):
-                o, p = ours[c][m][w], paper[c][m][w]
-                cells.append(f"{o:.3g} / {p:g}" + (f" ({o / p:.2f}x)" if p else ""))
+                o = ours[c][m][w]
+                cell = _value(o, reasons[w])
+                if beside is not None:
+                    cell += " / " + (_value(beside[c][m][w]) if c in beside else "-")
+                elif paper is not None:
+                    p = paper[c][m][w]
+                    cell += f" / {p:g}" + (f" ({o / p:.2f}x)" if p and math.isfinite(o) else "")
+                cells.append(cell)
             lines.append(f"| {c} | {m} | " + " | ".join(cells) + " |")
     lines.append("")
     return lines
 
 
+def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progress, stop_time, coupling):
+    """Each controller of :data:`CONTROLLERS` on ``base``; returns (results, first-follower metrics, statuses)."""
+    runs, metrics, statuses = {}, {}, {}
+    for c in CONTROLLERS:
+        system = base.with_overrides(stop_time=stop_time, coupling=coupling, parameters_by_fmu=overrides_by_c(c))
+        result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
+        followers = write_run(result, out / c)["followers"]  # the metrics it wrote, computed once
+        statuses[c] = result.status
+        if followers:
+            runs[c] = result
+            metrics[c] = followers[0]
+    return runs, metrics, statuses
+
+
+#: The variant of the first-sample rule shown beside the adopted one (PAPER.md section 3).
+FIRST_SAMPLE_VARIANT = "zero"
+
+
 def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus",
             stop_time: float | None = None, qp: str | None = None, coupling: str | None = None,
-            figures: bool = True, progress: bool | None = None) -> dict:
-    """Run ``scenario`` with each controller, write the tables, the report and the figures."""
+            figures: bool = True, progress: bool | None = None, variant: bool = True) -> dict:
+    """Run ``scenario`` with each controller, write the tables, the report and the figures.
+
+    With ``variant`` the three runs are repeated with ``wd_dot_first = "zero"`` (the other reading of the
+    first sample's ``w_d_dot``, PAPER.md section 3) and their Table 3 is shown beside the adopted one."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     base = resolve(scenario)
+    t_end = base.stop_time if stop_time is None else stop_time
+    comparable = base.start_time == 0.0 and t_end == PAPER_STOP
     archives = prepare_archives(base, fmu_dir) if engine == "fmpy" else None
-    runs, metrics, statuses = {}, {}, {}
+
+    def overrides(c: str, **mpc) -> dict:
+        o = {"WheelController": {"controller": c}}
+        if qp:
+            mpc["qp"] = qp
+        if mpc:
+            o["FormationMPC"] = mpc
+        return o
+
     try:
-        for c in CONTROLLERS:
-            overrides = {"WheelController": {"controller": c}}
-            if qp:
-                overrides["FormationMPC"] = {"qp": qp}
-            system = base.with_overrides(stop_time=stop_time, coupling=coupling, parameters_by_fmu=overrides)
-            result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
-            followers = write_run(result, out / c)["followers"]  # the metrics it wrote, computed once
-            statuses[c] = result.status
-            if followers:
-                runs[c] = result
-                metrics[c] = followers[0]
+        runs, metrics, statuses = _run_all(base, overrides, out, engine, fmu_dir, archives, progress, stop_time,
+                                           coupling)
+        zero_metrics = {}
+        if variant:
+            _, zero_metrics, zero_statuses = _run_all(
+                base, lambda c: overrides(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
+                engine, fmu_dir, archives, progress, stop_time, coupling)
+            statuses.update({f"{c} (wd_dot_first = {FIRST_SAMPLE_VARIANT})": s for c, s in zero_statuses.items()})
     finally:
         for a in (archives or {}).values():
             a.cleanup()
     t3 = {c: m["table3"] for c, m in metrics.items()}
     t2 = {c: m["table2"] for c, m in metrics.items() if c in TABLE2_CONTROLLERS}
+    notes = {c: m.get("not_available", {}) for c, m in metrics.items()}
     _write_table(out / "table3.csv", [(c, k, t3[c][k]) for c in CONTROLLERS if c in t3 for k in TABLE3_METRICS])
     _write_table(out / "table2.csv", [(c, k, t2[c][k]) for c in TABLE2_CONTROLLERS if c in t2 for k in TABLE2_METRICS])
-    report = [f"# {base.name}: ESO-ASMC, RATSMC and SMC (engine {engine})", "",
-              "Each cell: ours / paper (ratio). Metrics of the first follower; integrals by the left rule over "
-              "the samples; convergence time = last time |f - f_hat| exceeds "
-              f"{next(iter(metrics.values()))['convergence_threshold'] if metrics else '?'} rad/s^2.", ""]
-    report += _md_table("Table 3: velocity and angle errors", t3, TABLE3, CONTROLLERS, TABLE3_METRICS)
-    report += _md_table("Table 2: disturbance estimation", t2, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS)
+    z3 = {c: m["table3"] for c, m in zero_metrics.items()}
+    if variant:
+        _write_table(out / f"table3_wd_dot_first_{FIRST_SAMPLE_VARIANT}.csv",
+                     [(c, k, z3[c][k]) for c in CONTROLLERS if c in z3 for k in TABLE3_METRICS])
+    threshold = next(iter(metrics.values()))["convergence_threshold"] if metrics else CONVERGENCE_THRESHOLD
+    report = [f"# {base.name}: ESO-ASMC, RATSMC and SMC (engine {engine})", ""]
+    if comparable:
+        report += ["Each cell: ours / paper (ratio)."]
+    else:
+        report += [f"**Not comparable with the paper's tables**: this run covers {base.start_time:g} to {t_end:g} s, "
+                   f"the paper's integrals cover 0 to {PAPER_STOP:g} s. Our values only; no ratio columns."]
+    report[-1] += (" Metrics of the first follower; integrals by the left rule over the samples; convergence time = "
+                   f"last time |f - f_hat| exceeds {threshold} rad/s^2 ('in band': it never did; 'not conv.': it still "
+                   "did at the end).")
+    report += ["", "First-sample rule (PAPER.md section 3, adopted): `w_d_dot` is the backward difference "
+               "`(w_d(k) - w_d(k-1)) / Ts` from the first sample on, with `w_d(-1) = J+ (v_l(t0) + u(-1))`, "
+               "`u(-1) = 0` as the increment model implies (`MPCParams.wd_dot_first = \"backward\"`).", ""]
+    paper3, paper2 = (TABLE3, TABLE2) if comparable else (None, None)
+    report += _md_table("Table 3: velocity and angle errors", t3, paper3, CONTROLLERS, TABLE3_METRICS)
+    report += _md_table("Table 2: disturbance estimation", t2, paper2, TABLE2_CONTROLLERS, TABLE2_METRICS, notes)
+    if variant:
+        table = _md_table(f"What the first-sample rule decides: Table 3, backward / {FIRST_SAMPLE_VARIANT}", t3,
+                          None, CONTROLLERS, TABLE3_METRICS, beside=z3)
+        table[2:2] = [f"Each cell: adopted rule (`wd_dot_first = \"backward\"`) / `wd_dot_first = "
+                      f"\"{FIRST_SAMPLE_VARIANT}\"` (`w_d_dot = 0` at the first sample; results in "
+                      f"`wd_dot_first-{FIRST_SAMPLE_VARIANT}/`).", ""]
+        report += table
     report += ["### Other checks", "", "| controller | formation error after 20 s (max) | max commanded torque | "
                "max applied torque | constraint (3) on w_d | QP failures | run status |", "|---|---|---|---|---|---|---|"]
     for c in CONTROLLERS:
         m = metrics.get(c)
-        s = statuses.get(c, {})
-        st = "ok" if s.get("ok") else f"FAILED: {s.get('component')} {s.get('call')} t={s.get('time')}: {s.get('message')}"
+        st = status_text(statuses.get(c, {}))
         if m:
-            report.append(f"| {c} | {m['formation_error_max_after_20s_m']:.3g} m | {m['tau_commanded_max_abs']:.3g} N m | "
+            after = m["formation_error_max_after_20s_m"]
+            after = f"{after:.3g} m" if math.isfinite(after) else "n/a (" + m["not_available"].get(
+                "formation_error_max_after_20s_m", "") + ")"
+            report.append(f"| {c} | {after} | {m['tau_commanded_max_abs']:.3g} N m | "
                           f"{m['tau_applied_max_abs']:.3g} N m | {m['constraint3_desired_max']:.2g} rad/s | "
                           f"{m['qp_failed_samples']} | {st} |")
         else:
@@ -90,4 +163,13 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
         paths = write_figures(runs, followers(next(iter(runs.values())).system)[0], out / "figures")
         report += ["### Figures", ""] + [f"- [{p.stem}](figures/{p.name})" for p in paths] + [""]
     (out / "report.md").write_text("\n".join(report))
-    return {"metrics": metrics, "statuses": statuses, "ok": all(s.get("ok") for s in statuses.values())}
+    files = ["table3.csv", "table2.csv", "report.md"] + (["figures/"] if figures and runs else [])
+    summary = [report[0], report[2], ""] + _md_table("Table 3", t3, paper3, CONTROLLERS, TABLE3_METRICS)[2:]
+    summary += [f"{c}: {status_text(s)}" for c, s in statuses.items()]
+    summary += [f"wrote {out} ({', '.join(files)}; one folder per run)"]
+    return {"summary": summary, "metrics": metrics, "metrics_wd_dot_first_zero": zero_metrics, "statuses": statuses,
+            "comparable": comparable, "ok": all(s.get("ok") for s in statuses.values())}
+
+
+def status_text(s: dict) -> str:
+    return "ok" if s.get("ok") else f"FAILED: {s.get('component')} {s.get('call')} t={s.get('time')}: {s.get('message')}"
