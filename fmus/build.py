@@ -8,16 +8,19 @@ pythonfmu 0.7 leaves out what FMI 2.0 hosts rely on; :func:`complete_model_descr
 - ``ModelStructure/InitialUnknowns``: the outputs, whose initial values are calculated from parameters;
 - ``DefaultExperiment`` (0 .. 80 s, the FMU's natural communication step).
 
-Each FMU carries ``mwmr_blocks`` and the adapter in ``resources/``, a ``requirements.txt`` for
-``pythonfmu deploy``, and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used
-to rebuild stale FMUs).
+Each FMU carries ``mwmr_blocks`` and its adapter in a private package of ``resources/``
+(:func:`private_package`; ``resources/<Model>.py`` is a shim, :func:`_shim`), a ``requirements.txt`` for
+``pythonfmu deploy``, pythonfmu's native library with its exit-time use-after-free fixed (:mod:`fmus.native`),
+and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used to rebuild stale FMUs).
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import json
+import re
 import shutil
 import tempfile
 import zipfile
@@ -25,7 +28,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from . import FMU_NAMES
+from . import FMU_NAMES, native
 from .variables import UNITS
 
 HERE = Path(__file__).resolve().parent
@@ -118,37 +121,123 @@ def _rewrite(fmu: Path, replacements: dict[str, bytes]) -> None:
     tmp.replace(fmu)
 
 
-def build_fmu(name: str, out_dir: Path | str = DEFAULT_OUT) -> Path:
-    """Build ``out_dir/<name>.fmu`` and complete its model description."""
+class BuildError(RuntimeError):
+    """The FMU cannot be built as specified (the message says what and why)."""
+
+
+#: Top-level packages of this project that FMU code must not import by name (see :func:`private_package`).
+PROJECT_PACKAGES = ("fmus", "mwmr_blocks", "orchestration")
+_ABSOLUTE_IMPORT = re.compile(r"^(\s*from\s+)(fmus|mwmr_blocks)(?=[.\s])", re.MULTILINE)
+
+
+def private_package(name: str, digest: str) -> str:
+    """The package an FMU carries its code in: ``_mwmr_<Model>_<12 hex digits of the source hash>``.
+
+    pythonfmu imports FMU code into the host's interpreter.  Under the project's own names (``mwmr_blocks``,
+    ``fmus``) an FMU would run whatever copy the host had imported already; under a private name it always
+    runs the copy it ships (an FMU of other sources has another name)."""
+    return f"_mwmr_{name}_{digest[:12]}"
+
+
+def _privatise(source: str, package: str, where: str) -> str:
+    """``source`` with its absolute imports of ``fmus``/``mwmr_blocks`` moved under ``package``; refuses
+    (:class:`BuildError`) a file that still imports a project package by name afterwards."""
+    out = _ABSOLUTE_IMPORT.sub(lambda m: f"{m.group(1)}{package}.{m.group(2)}", source)
+    for node in ast.walk(ast.parse(out, where)):
+        names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                 [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else [])
+        bad = [n for n in names if n.split(".")[0] in PROJECT_PACKAGES]
+        if bad:
+            raise BuildError(f"{where}:{node.lineno}: import of {bad[0]!r} cannot be moved into the FMU's private "
+                             f"package {package} (write it as 'from {bad[0]} import ...' or relative)")
+    return out
+
+
+def _shim(name: str, package: str) -> str:
+    """``resources/<name>.py``, the module pythonfmu loads: it takes the slave class from ``package``.
+
+    pythonfmu 0.7.0's ``findClass`` (run at every ``fmi2Instantiate``) imports this module once, then executes
+    its text again with the module's dict as globals and a new dict as locals (so nested scopes do not see
+    the names it binds), returns the class it finds as the *module's* attribute, and ``Py_DECREF``s the
+    borrowed module dict.  An exception in that second execution crashes the host.  So the text (1) first
+    gives the dict back the reference ``findClass`` takes away, (2) defines no class, only imports the one
+    class (created once per process), (3) makes it the module attribute (the module may be another FMU's of
+    the same model name, or the build's), (4) takes out of ``sys.path`` the resources folder that pythonfmu
+    inserts before every instantiation (the package's submodules are found through its ``__path__``), and
+    (5) never raises there: a failure is printed and pythonfmu then reports that it found no class."""
+    return f'''"""FMU {name}: the slave class from this FMU's private package {package} (written by fmus.build)."""
+import ctypes as _ctypes
+import os as _os
+import sys as _sys
+
+if globals() is not locals():  # executed again by pythonfmu's findClass, once per instantiation
+    _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+    try:
+        from {package}.fmus.{name} import {name}
+        globals()["{name}"] = {name}
+    except Exception:
+        import traceback as _traceback
+        _traceback.print_exc()
+else:  # the import: an error here is reported by pythonfmu
+    from {package}.fmus.{name} import {name}
+_package = _sys.modules.get("{package}")
+if _package is not None:
+    _resources = _os.path.realpath(_os.path.dirname(_os.path.dirname(_package.__file__)))
+    for _entry in list(_sys.path):
+        if _entry and _os.path.realpath(_entry) == _resources:
+            _sys.path.remove(_entry)
+'''
+
+
+def _stage_package(stage: Path, name: str, package: str) -> Path:
+    """``stage/<package>/`` holding ``mwmr_blocks`` and this FMU's adapter modules, imports privatised."""
+    root = stage / package
+    blocks = root / "mwmr_blocks"
+    shutil.copytree(BLOCKS_DIR, blocks, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    (root / "fmus").mkdir()
+    (root / "__init__.py").write_text(f'"""Private copy of mwmr_blocks and the {name} adapter (see fmus.build)."""\n')
+    for src in [HERE / f for f in ADAPTER_FILES] + [HERE / f"{name}.py"]:
+        (root / "fmus" / src.name).write_text(_privatise(src.read_text(), package, str(src)))
+    for py in blocks.glob("*.py"):
+        py.write_text(_privatise(py.read_text(), package, str(py)))
+    return root
+
+
+def build_fmu(name: str, out_dir: Path | str = DEFAULT_OUT, digest: str | None = None) -> Path:
+    """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the native
+    library fixed (:mod:`fmus.native`), the model description completed."""
     from pythonfmu.builder import FmuBuilder
 
     cls = slave_class(name)
+    digest = digest or source_hash()
+    package = private_package(name, digest)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="mwmr_fmu_") as tmp:
         stage = Path(tmp)
-        (stage / "fmus").mkdir()
-        for f in ADAPTER_FILES:
-            shutil.copy2(HERE / f, stage / "fmus" / f)
-        script = stage / "script" / f"{name}.py"
+        root = _stage_package(stage, name, package)
+        script = stage / "script" / f"{name}.py"  # the project's module: pythonfmu introspects it at build time
         script.parent.mkdir()
         shutil.copy2(HERE / f"{name}.py", script)
-        blocks = stage / "mwmr_blocks"
-        shutil.copytree(BLOCKS_DIR, blocks, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
         req = stage / "requirements.txt"
         req.write_text("\n".join(REQUIREMENTS) + "\n")
-        fmu = FmuBuilder.build_FMU(script, dest=out_dir, project_files=[stage / "fmus", blocks, req],
+        fmu = FmuBuilder.build_FMU(script, dest=out_dir, project_files=[root, req],
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     fmu = Path(fmu)
+    binary = native.LINUX_BINARY.format(model=name)
     with zipfile.ZipFile(fmu) as z:
         xml = z.read("modelDescription.xml")
-    info = json.dumps({"model": name, "source_hash": source_hash()}, indent=1).encode()
-    _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, cls).encode("utf-8"), BUILD_INFO: info})
+        library, patch = native.patched(z.read(binary))
+    info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
+                      indent=1).encode()
+    _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, cls).encode("utf-8"), BUILD_INFO: info,
+                   f"resources/{name}.py": _shim(name, package).encode(), binary: library})
     return fmu
 
 
 def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
-    return [build_fmu(name, out_dir) for name in FMU_NAMES]
+    digest = source_hash()
+    return [build_fmu(name, out_dir, digest) for name in FMU_NAMES]
 
 
 def is_stale(fmu: Path | str, current_hash: str | None = None) -> bool:
@@ -173,6 +262,6 @@ def ensure_built(out_dir: Path | str = DEFAULT_OUT) -> dict[str, Path]:
     for name in FMU_NAMES:
         path = out_dir / f"{name}.fmu"
         if is_stale(path, current):
-            build_fmu(name, out_dir)
+            build_fmu(name, out_dir, current)
         paths[name] = path
     return paths

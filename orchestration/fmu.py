@@ -94,27 +94,6 @@ class FMUArchive:
 
     def cleanup(self) -> None:
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
-        drop_fmu_resource_paths(self.unzip_dir)
-
-
-def drop_fmu_resource_paths(under: str | Path | None = None) -> None:
-    """Remove from ``sys.path`` the ``resources`` folders that pythonfmu inserted for FMU instances (all of
-    them, or those below ``under``).  pythonfmu puts each instance's resources folder first on ``sys.path``
-    and never takes it out; the FMUs' private copies of ``fmus`` (without the build) and ``mwmr_blocks`` would
-    then shadow the installed packages in processes started from this one (dask workers inherit ``sys.path``)."""
-    import sys
-
-    root = None if under is None else str(Path(under).resolve())
-
-    def is_fmu_resources(p: str) -> bool:
-        path = Path(p)
-        if path.name != "resources":
-            return False
-        if root is not None:
-            return str(path.resolve()).startswith(root)
-        return (path / "slavemodule.txt").exists() or not path.exists()
-
-    sys.path[:] = [p for p in sys.path if not is_fmu_resources(p)]
 
 
 class FMUComponent:

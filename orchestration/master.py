@@ -299,7 +299,6 @@ def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: b
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
-    from .fmu import drop_fmu_resource_paths
     from .ssp import export_ssp
     from .system import interface
 
@@ -373,7 +372,6 @@ def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: b
             if bar is not None:
                 bar.close()
             execution = observer = initial = None  # noqa: F841 - free libcosim's FMU instances now
-            drop_fmu_resource_paths()  # the FMUs libcosim loaded left their resource folders on sys.path
     status.setdefault("steps_done", max(rows - 1, 0))
     status.setdefault("steps_planned", n_steps)
     return RunResult(system, "libcosim", columns, data[:rows], status, _time.perf_counter() - start,

@@ -224,9 +224,6 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
     start = time.perf_counter()
     row: dict[str, Any] = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}}
     try:
-        from .fmu import drop_fmu_resource_paths
-
-        drop_fmu_resource_paths()  # a worker inherits the parent's sys.path, FMU resource folders included
         from .master import run
         from .results import compute_metrics
 
@@ -324,9 +321,6 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     cluster = None
     failures = 0
     if todo:
-        from .fmu import drop_fmu_resource_paths
-
-        drop_fmu_resource_paths()  # local workers inherit sys.path: no FMU resource folder in it
         if scheduler:
             client = Client(scheduler)
         else:

@@ -11,7 +11,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from fmus import FMU_NAMES
-from fmus.build import is_stale, slave_class
+from fmus.build import is_stale, private_package, slave_class, source_hash
 from orchestration.fmu import ComponentError
 
 # (FMU, non-default parameters, step size, how to build the equivalent block)
@@ -149,7 +149,9 @@ def test_model_description_complete(fmu, fmu_paths):
         root = ET.fromstring(z.read("modelDescription.xml"))
         names = z.namelist()
     assert "resources/requirements.txt" in names
-    assert any(n.startswith("resources/mwmr_blocks/") for n in names)
+    package = private_package(fmu, source_hash())
+    assert f"resources/{package}/mwmr_blocks/plant.py" in names and f"resources/{package}/fmus/adapter.py" in names
+    assert not any(n.startswith(("resources/mwmr_blocks/", "resources/fmus/")) for n in names)
     cs = root.find("CoSimulation")
     assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
     units = {u.get("name") for u in root.find("UnitDefinitions")}
@@ -281,3 +283,21 @@ def test_cli_build_fmus_validate(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.count("fmpy validation: no problems found") == 4
     assert sorted(p.name for p in out.glob("*.fmu")) == sorted(f"{n}.fmu" for n in FMU_NAMES)
+
+
+def test_fmu_runs_its_own_embedded_code(drive, monkeypatch):
+    """In a process that has imported mwmr_blocks, an FMU still runs the copy it ships (its private package):
+    breaking the host's copy changes nothing in the FMU."""
+    import sys
+
+    import mwmr_blocks.plant
+
+    def broken(*args, **kwargs):
+        raise AssertionError("the FMU ran the host's mwmr_blocks")
+
+    monkeypatch.setattr(mwmr_blocks.plant.Plant, "step", broken)
+    d = drive("MecanumPlant", "own-code")
+    d.step(0.0, 0.01, {"tau1": 1.0, "tau2": 1.0, "tau3": 1.0, "tau4": 1.0})
+    assert math.isfinite(d.get(["w1"])["w1"])
+    slave = sys.modules["MecanumPlant"].MecanumPlant  # the class pythonfmu instantiated
+    assert slave.__module__ == f"{private_package('MecanumPlant', source_hash())}.fmus.MecanumPlant"
