@@ -20,6 +20,7 @@ import ast
 import hashlib
 import importlib
 import json
+import os
 import re
 import shutil
 import tempfile
@@ -34,7 +35,8 @@ from .variables import UNITS
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 BLOCKS_DIR = ROOT / "mwmr_blocks"
-DEFAULT_OUT = Path("build") / "fmus"
+#: Environment variable naming the FMU folder (overrides the per-user cache, see :func:`default_fmu_dir`).
+FMU_DIR_ENV = "MWMR_FMU_DIR"
 #: Adapter modules copied into every FMU (the four FMU scripts each go in as the FMU's own module).
 ADAPTER_FILES = ("__init__.py", "adapter.py", "variables.py")
 #: What a host's Python needs to run the FMUs (``pythonfmu deploy`` installs it).
@@ -55,6 +57,21 @@ def source_hash() -> str:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()
+
+
+def default_fmu_dir() -> Path:
+    """Where the FMUs are built and found unless a caller names a folder: ``$MWMR_FMU_DIR`` if set, else the
+    per-user cache ``${XDG_CACHE_HOME:-~/.cache}/mwmr-fmi/fmus/<16 hex digits of the source hash>``, so that
+    every checkout and every working folder with the same sources shares one set."""
+    if os.environ.get(FMU_DIR_ENV):
+        return Path(os.environ[FMU_DIR_ENV]).expanduser()
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return cache / "mwmr-fmi" / "fmus" / source_hash()[:16]
+
+
+def resolve_fmu_dir(fmu_dir: Path | str | None) -> Path:
+    """``fmu_dir`` as a Path, or :func:`default_fmu_dir` when it is None."""
+    return default_fmu_dir() if fmu_dir is None else Path(fmu_dir)
 
 
 def slave_class(name: str):
@@ -203,7 +220,7 @@ def _stage_package(stage: Path, name: str, package: str) -> Path:
     return root
 
 
-def build_fmu(name: str, out_dir: Path | str = DEFAULT_OUT, digest: str | None = None) -> Path:
+def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None) -> Path:
     """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the native
     library fixed (:mod:`fmus.native`), the model description completed."""
     from pythonfmu.builder import FmuBuilder
@@ -211,7 +228,7 @@ def build_fmu(name: str, out_dir: Path | str = DEFAULT_OUT, digest: str | None =
     cls = slave_class(name)
     digest = digest or source_hash()
     package = private_package(name, digest)
-    out_dir = Path(out_dir)
+    out_dir = resolve_fmu_dir(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="mwmr_fmu_") as tmp:
         stage = Path(tmp)
@@ -221,21 +238,24 @@ def build_fmu(name: str, out_dir: Path | str = DEFAULT_OUT, digest: str | None =
         shutil.copy2(HERE / f"{name}.py", script)
         req = stage / "requirements.txt"
         req.write_text("\n".join(REQUIREMENTS) + "\n")
-        fmu = FmuBuilder.build_FMU(script, dest=out_dir, project_files=[root, req],
-                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-    fmu = Path(fmu)
-    binary = native.LINUX_BINARY.format(model=name)
-    with zipfile.ZipFile(fmu) as z:
-        xml = z.read("modelDescription.xml")
-        library, patch = native.patched(z.read(binary))
-    info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
-                      indent=1).encode()
-    _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, cls).encode("utf-8"), BUILD_INFO: info,
-                   f"resources/{name}.py": _shim(name, package).encode(), binary: library})
-    return fmu
+        fmu = Path(FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[root, req],
+                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+        binary = native.LINUX_BINARY.format(model=name)
+        with zipfile.ZipFile(fmu) as z:
+            xml = z.read("modelDescription.xml")
+            library, patch = native.patched(z.read(binary))
+        info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
+                          indent=1).encode()
+        _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, cls).encode("utf-8"),
+                       BUILD_INFO: info, f"resources/{name}.py": _shim(name, package).encode(), binary: library})
+        target = out_dir / fmu.name
+        partial = out_dir / f".{fmu.name}.{os.getpid()}.tmp"  # same file system: the rename is atomic
+        shutil.copyfile(fmu, partial)
+        os.replace(partial, target)
+    return target
 
 
-def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
+def build_all(out_dir: Path | str | None = None) -> list[Path]:
     digest = source_hash()
     return [build_fmu(name, out_dir, digest) for name in FMU_NAMES]
 
@@ -254,9 +274,9 @@ def is_stale(fmu: Path | str, current_hash: str | None = None) -> bool:
     return info.get("source_hash") != (current_hash or source_hash())
 
 
-def ensure_built(out_dir: Path | str = DEFAULT_OUT) -> dict[str, Path]:
+def ensure_built(out_dir: Path | str | None = None) -> dict[str, Path]:
     """Build the FMUs in ``out_dir`` that are missing or stale; return the path of each."""
-    out_dir = Path(out_dir)
+    out_dir = resolve_fmu_dir(out_dir)
     paths = {}
     current = source_hash()  # once for the four FMUs
     for name in FMU_NAMES:

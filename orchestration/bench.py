@@ -110,7 +110,7 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
     return out
 
 
-def bench_paper(stop_time: float | None = None, fmu_dir="build/fmus", repeats: int = 1) -> dict:
+def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) -> dict:
     """The paper scenario with the FMU and the direct engine, side by side, and where the time goes."""
     from .master import prepare_archives, run
     from .scenarios import paper
@@ -150,7 +150,7 @@ def bench_paper(stop_time: float | None = None, fmu_dir="build/fmus", repeats: i
     }
 
 
-def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir="build/fmus") -> dict:
+def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir=None) -> dict:
     """The formation scenario with n followers (FMU engine): wall time per simulated second."""
     from .master import prepare_archives, run
     from .scenarios import formation
@@ -191,7 +191,7 @@ def machine() -> dict:
             "versions": versions()}
 
 
-def bench(quick: bool = False, fmu_dir="build/fmus", backends=BACKENDS) -> dict:
+def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
     # the co-simulation figures first, while the machine is fresh (on a shared VM, minutes of solver
     # benchmarks measurably slow what follows), each engine alternating with the other over repeats
     paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir, repeats=1 if quick else PAPER_REPEATS)
@@ -224,7 +224,7 @@ def format_table(res: dict) -> str:
     return "\n".join(lines)
 
 
-def main(quick: bool, json_path: str | None, fmu_dir="build/fmus") -> int:
+def main(quick: bool, json_path: str | None, fmu_dir=None) -> int:
     res = bench(quick=quick, fmu_dir=fmu_dir)
     print(format_table(res))
     if json_path:

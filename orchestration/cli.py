@@ -1,4 +1,4 @@
-"""``mwmr``: the project's command line."""
+"""The ``mwmr`` command line (see ``mwmr --help``)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ def _build_fmus(args) -> int:
     from fmus.build import build_all
 
     problems = 0
-    for path in build_all(Path(args.out)):
+    for path in build_all(args.out):
         print(path)
         if args.validate:
             from fmpy.validation import validate_fmu
@@ -34,9 +34,13 @@ def _system_from_args(args):
     return system.with_overrides(stop_time=args.stop_time, coupling=args.coupling, parameters_by_fmu=overrides)
 
 
+def _progress(args) -> bool | None:
+    return False if getattr(args, "quiet", False) else None
+
+
 def _run(args) -> int:
     from .master import run
-    from .results import summary_lines, write_run
+    from .results import RUN_FILES, summary_lines, write_run
 
     try:
         system = _system_from_args(args)
@@ -44,12 +48,13 @@ def _run(args) -> int:
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or Path("out") / system.name)
-    result = run(system, engine=args.engine, fmu_dir=args.fmu_dir)
+    result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args))
     metrics = write_run(result, out)
     print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
-          f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s -> {out}")
+          f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s")
     for line in summary_lines(metrics):
         print(line)
+    print(f"wrote {out} ({', '.join(n + '/' if n == 'figures' else n for n in RUN_FILES)})")
     if not result.ok:
         s = result.status
         print(f"mwmr run: FAILED: {s.get('component')}: {s.get('call')} at t = {s.get('time')}: {s.get('message')}"
@@ -61,11 +66,11 @@ def _run(args) -> int:
 def _compare(args) -> int:
     from .compare import compare
 
-    out = Path(args.out or Path("out") / f"compare-{args.scenario.replace('/', '_')}")
+    out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
         summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir, stop_time=args.stop_time,
                           qp=args.qp, coupling=args.coupling, figures=not args.no_figures,
-                          variant=not args.no_variant)
+                          variant=not args.no_variant, progress=_progress(args))
     except ValueError as exc:
         print(f"mwmr compare: {exc}", file=sys.stderr)
         return 2
@@ -74,6 +79,21 @@ def _compare(args) -> int:
     if not summary["ok"]:
         print(f"mwmr compare: a run failed (see {out}/report.md)", file=sys.stderr)
         return 1
+    return 0
+
+
+def _plot(args) -> int:
+    from .figures import write_run_figures
+    from .results import RunFilesError, load_run
+
+    try:
+        result = load_run(args.run_dir)
+    except RunFilesError as exc:
+        print(f"mwmr plot: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
+    paths = write_run_figures(result, out)
+    print(f"wrote {out} ({', '.join(p.name for p in paths)})")
     return 0
 
 
@@ -100,7 +120,7 @@ def _sweep(args) -> int:
         return 2
     out = Path(args.out or Path("out") / f"sweep-{spec.name}")
     res = sweep(spec, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit, stop_time=args.stop_time,
-                fmu_dir=args.fmu_dir)
+                fmu_dir=args.fmu_dir, progress=_progress(args))
     print(f"{spec.name}: {res['cases']} cases, {res['ran']} run now, {res['skipped']} already done, "
           f"{res['failed_total']} failed in all; {res['wall_time_s']:.1f} s -> {res['summary']}")
     return 0
@@ -112,60 +132,129 @@ def _bench(args) -> int:
     return bench_main(args.quick, args.json, args.fmu_dir)
 
 
-def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mwmr", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("build-fmus", help="build MecanumLeader, MecanumPlant, FormationMPC and WheelController FMUs")
-    p.add_argument("--out", default="build/fmus", help="output folder (default: build/fmus)")
-    p.add_argument("--validate", action="store_true", help="validate each FMU with fmpy (exit 1 on a problem)")
-    p.set_defaults(func=_build_fmus)
+EXAMPLES = """examples:
+  mwmr compare paper                          the paper's scenario with ESO-ASMC, RATSMC and SMC
+  mwmr run paper --controller smc             one run; prints a summary, writes out/paper/
+  mwmr run formation --stop-time 30           one leader, four followers
+  mwmr run my-system.toml --engine direct     a system file, blocks in-process (no FMU)
+  mwmr plot out/paper                         redraw the figures of a results folder
+  mwmr build-fmus --out fmus/ --validate      the four FMUs, for another tool
+  mwmr export-ssp formation --out formation.ssp
+  mwmr sweep examples/robustness.toml --workers 2
 
-    p = sub.add_parser("run", help="run a scenario (paper, paper-euler, formation) or a system file (TOML)")
-    p.add_argument("scenario", metavar="SCENARIO_OR_FILE")
-    p.add_argument("--controller", choices=("eso-asmc", "smc", "ratsmc"), help="wheel controller of every follower")
-    p.add_argument("--engine", choices=("fmpy", "direct", "libcosim"), default="fmpy",
-                   help="fmpy (FMUs through FMPy, default), direct (blocks in-process) or libcosim (OSP libcosim via SSP)")
+FMUs are built on first use into $MWMR_FMU_DIR or the per-user cache (~/.cache/mwmr-fmi/fmus/<source hash>),
+whatever the current folder; --fmu-dir names another folder."""
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mwmr-fmi")
+    except PackageNotFoundError:  # pragma: no cover - run from a source tree without installing
+        return "unknown (not installed)"
+
+
+def _scenario_help(what: str) -> str:
+    from .scenarios import BUILT_IN, describe
+
+    return f"{what}: " + "; ".join(f"{name} ({describe(name)})" for name in BUILT_IN)
+
+
+def _fmu_dir_option(p) -> None:
+    p.add_argument("--fmu-dir", default=None, metavar="DIR",
+                   help="folder of the FMUs, built there when missing or built from other sources "
+                        "(default: $MWMR_FMU_DIR, else ~/.cache/mwmr-fmi/fmus/<source hash>)")
+
+
+def _run_options(p, engines) -> None:
+    from mwmr_blocks.qp import BACKENDS
+
+    p.add_argument("--engine", choices=engines, default="fmpy",
+                   help="fmpy: the FMUs through FMPy (default); direct: the blocks in-process, no FMU"
+                        + ("; libcosim: OSP libcosim on the exported SSP (Jacobi)" if "libcosim" in engines else ""))
     p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
-                   help="coupling scheme (default: the scenario's, gauss-seidel for the built-ins)")
-    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy", "daqp"), help="QP back end of every MPC")
-    p.add_argument("--stop-time", type=float, default=None, help="stop time, s (default: the scenario's, 80 s)")
-    p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
-    p.add_argument("--fmu-dir", default="build/fmus", help="where the FMUs are (built when missing or stale)")
+                   help="coupling of the components (default: the scenario's; gauss-seidel for the built-ins)")
+    p.add_argument("--qp", choices=tuple(BACKENDS), default=None,
+                   help="QP back end of every MPC (default: the scenario's; osqp for the built-ins)")
+    p.add_argument("--stop-time", type=float, default=None, metavar="T",
+                   help="stop time, s (default: the scenario's; 80 s for the built-ins)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress (default: a bar on a terminal, else a line every 5 s on stderr)")
+    _fmu_dir_option(p)
+
+
+def make_parser() -> argparse.ArgumentParser:
+    from mwmr_blocks.controllers import LAWS
+
+    parser = argparse.ArgumentParser(
+        prog="mwmr", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EXAMPLES,
+        description="Formation control of Mecanum-wheeled robots (Wang et al. 2021) as FMI 2.0 co-simulation "
+                    "FMUs: run the paper's scenario, compare the controllers, build and export the FMUs.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="one co-simulation: summary table, results.csv, run.json, metrics.json, figures/",
+                       description=_scenario_help("one co-simulation of a built-in scenario or a system file (TOML)"))
+    p.add_argument("scenario", metavar="SCENARIO_OR_FILE", help="a built-in scenario name or a system file (TOML)")
+    _run_options(p, ("fmpy", "direct", "libcosim"))
+    p.add_argument("--controller", choices=tuple(LAWS), default=None,
+                   help="wheel controller of every follower (default: the scenario's; eso-asmc for the built-ins)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>)")
     p.set_defaults(func=_run)
 
-    p = sub.add_parser("compare", help="run ESO-ASMC, RATSMC and SMC; write table3.csv, table2.csv, report.md, figures")
-    p.add_argument("scenario", metavar="SCENARIO")
-    p.add_argument("--out", default=None, help="output folder (default: out/compare-<scenario>)")
-    p.add_argument("--engine", choices=("fmpy", "direct"), default="fmpy")
-    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
-    p.add_argument("--qp", choices=("osqp", "dnn", "cvxpy", "daqp"))
-    p.add_argument("--stop-time", type=float, default=None)
-    p.add_argument("--fmu-dir", default="build/fmus")
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p = sub.add_parser("compare", help="ESO-ASMC, RATSMC and SMC on one scenario: Tables 2-3 beside the paper's, "
+                                       "Figs. 3-32",
+                       description=_scenario_help("run the three controllers on one scenario, write table3.csv, "
+                                                  "table2.csv, report.md and Figs. 3-32; scenarios"))
+    p.add_argument("scenario", metavar="SCENARIO", help="a built-in scenario (see above) or a system file (TOML)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/compare-<scenario>)")
+    _run_options(p, ("fmpy", "direct"))
+    p.add_argument("--no-figures", action="store_true", help="skip Figs. 3-32 and the per-run figures")
     p.add_argument("--no-variant", action="store_true",
                    help="skip the three runs with wd_dot_first = zero shown beside the adopted rule")
     p.set_defaults(func=_compare)
 
-    p = sub.add_parser("export-ssp", help="export a scenario or system file as an SSP 1.0 archive with its FMUs")
-    p.add_argument("scenario", metavar="SCENARIO_OR_FILE")
-    p.add_argument("--out", required=True, help="the .ssp file to write")
-    p.add_argument("--fmu-dir", default="build/fmus")
+    p = sub.add_parser("plot", help="redraw the figures of a results folder (also one written by an older run)",
+                       description="redraw trajectories, formation error, torques and QP figures from DIR's "
+                                   "results.csv and run.json")
+    p.add_argument("run_dir", metavar="DIR", help="a folder written by mwmr run (results.csv, run.json)")
+    p.add_argument("--out", default=None, metavar="DIR2", help="where to write the figures (default: DIR/figures)")
+    p.set_defaults(func=_plot)
+
+    p = sub.add_parser("build-fmus", help="build MecanumLeader, MecanumPlant, FormationMPC and WheelController FMUs")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default: $MWMR_FMU_DIR, else ~/.cache/mwmr-fmi/fmus/<source hash>)")
+    p.add_argument("--validate", action="store_true", help="validate each FMU with FMPy (exit 1 on a problem)")
+    p.set_defaults(func=_build_fmus)
+
+    p = sub.add_parser("export-ssp", help="a scenario or system file as an SSP 1.0 archive with its FMUs",
+                       description=_scenario_help("write an SSP 1.0 archive (SystemStructure.ssd, FMUs under "
+                                                  "resources/, OSP step annotations); scenarios"))
+    p.add_argument("scenario", metavar="SCENARIO_OR_FILE", help="a built-in scenario name or a system file (TOML)")
+    p.add_argument("--out", required=True, metavar="FILE.ssp", help="the .ssp file to write")
+    _fmu_dir_option(p)
     p.set_defaults(func=_export_ssp)
 
-    p = sub.add_parser("sweep", help="Monte Carlo / parameter sweep of co-simulations on dask.distributed")
-    p.add_argument("spec", metavar="SPEC.toml")
-    p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, default=None, help="workers of the LocalCluster (default: one per core)")
-    p.add_argument("--out", default=None, help="output folder (default: out/sweep-<name>); rerun into it to resume")
-    p.add_argument("--limit", type=int, default=None, help="run only the first N cases")
-    p.add_argument("--stop-time", type=float, default=None, help="stop time of every case, s")
-    p.add_argument("--fmu-dir", default="build/fmus")
+    p = sub.add_parser("sweep", help="Monte Carlo / grid campaign of co-simulations on dask.distributed")
+    p.add_argument("spec", metavar="SPEC.toml", help="the campaign (see README, 'Robustness campaigns')")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of an existing dask scheduler (default: a LocalCluster on this machine)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the LocalCluster (default: one per core)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default: out/sweep-<name>); rerun into it to resume")
+    p.add_argument("--limit", type=int, default=None, metavar="N", help="run only the first N cases (default: all)")
+    p.add_argument("--stop-time", type=float, default=None, metavar="T",
+                   help="stop time of every case, s (default: the base scenario's)")
+    p.add_argument("--quiet", action="store_true", help="no progress (default: a bar, or a line every 5 s)")
+    _fmu_dir_option(p)
     p.set_defaults(func=_sweep)
 
     p = sub.add_parser("bench", help="benchmarks: MPC step per QP back end, co-simulation overhead, scaling")
     p.add_argument("--quick", action="store_true", help="a short run (smoke test; figures not representative)")
-    p.add_argument("--json", default=None, help="write the results as JSON to this file")
-    p.add_argument("--fmu-dir", default="build/fmus")
+    p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON to FILE")
+    _fmu_dir_option(p)
     p.set_defaults(func=_bench)
     return parser
 

@@ -57,13 +57,14 @@ def _md_table(title: str, ours: dict, paper: dict | None, controllers, metric_na
     return lines
 
 
-def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progress, stop_time, coupling):
+def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progress, stop_time, coupling,
+             figures: bool):
     """Each controller of :data:`CONTROLLERS` on ``base``; returns (results, first-follower metrics, statuses)."""
     runs, metrics, statuses = {}, {}, {}
     for c in CONTROLLERS:
         system = base.with_overrides(stop_time=stop_time, coupling=coupling, parameters_by_fmu=overrides_by_c(c))
         result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
-        followers = write_run(result, out / c)["followers"]  # the metrics it wrote, computed once
+        followers = write_run(result, out / c, figures=figures)["followers"]  # the metrics it wrote, computed once
         statuses[c] = result.status
         if followers:
             runs[c] = result
@@ -75,7 +76,7 @@ def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progres
 FIRST_SAMPLE_VARIANT = "zero"
 
 
-def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus",
+def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: Path | str | None = None,
             stop_time: float | None = None, qp: str | None = None, coupling: str | None = None,
             figures: bool = True, progress: bool | None = None, variant: bool = True) -> dict:
     """Run ``scenario`` with each controller, write the tables, the report and the figures.
@@ -99,12 +100,12 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
 
     try:
         runs, metrics, statuses = _run_all(base, overrides, out, engine, fmu_dir, archives, progress, stop_time,
-                                           coupling)
+                                           coupling, figures)
         zero_metrics = {}
         if variant:
             _, zero_metrics, zero_statuses = _run_all(
                 base, lambda c: overrides(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
-                engine, fmu_dir, archives, progress, stop_time, coupling)
+                engine, fmu_dir, archives, progress, stop_time, coupling, figures=False)
             statuses.update({f"{c} (wd_dot_first = {FIRST_SAMPLE_VARIANT})": s for c, s in zero_statuses.items()})
     finally:
         for a in (archives or {}).values():
@@ -157,11 +158,19 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
             report.append(f"| {c} | - | - | - | - | - | {st} |")
     report.append("")
     if figures and runs:
-        from .figures import write_figures
+        from .figures import all_figures, save_figures, write_figures
         from .results import followers
 
-        paths = write_figures(runs, followers(next(iter(runs.values())).system)[0], out / "figures")
-        report += ["### Figures", ""] + [f"- [{p.stem}](figures/{p.name})" for p in paths] + [""]
+        chains = followers(next(iter(runs.values())).system)
+        paths = write_figures(runs, chains[0], out / "figures", chains)
+        report += ["### Figures", "", f"Figs. 3-4 draw every follower; Figs. 5-32 follower 1 ({chains[0]['mpc']}, "
+                   f"{chains[0]['ctrl']}, {chains[0]['plant']})" + (", and `figures/follower<i>/` the others." if
+                   len(chains) > 1 else "."), ""]
+        report += [f"- [{p.stem}](figures/{p.name})" for p in paths]
+        for i, g in enumerate(chains[1:], 2):
+            sub = save_figures(all_figures(runs, g)[2:], out / "figures" / f"follower{i}")  # 3-4 drew them all
+            report += [f"- follower {i}: {len(sub)} figures in [figures/follower{i}/](figures/follower{i}/)"]
+        report += [""]
     (out / "report.md").write_text("\n".join(report))
     files = ["table3.csv", "table2.csv", "report.md"] + (["figures/"] if figures and runs else [])
     summary = [report[0], report[2], ""] + _md_table("Table 3", t3, paper3, CONTROLLERS, TABLE3_METRICS)[2:]

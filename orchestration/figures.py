@@ -1,6 +1,10 @@
-"""Figures 3-32 of the paper from recorded runs: each function takes the runs (controller -> RunResult) and
-the follower's component names and returns a matplotlib Figure.  matplotlib is used with the Agg backend
-(files only, no screen)."""
+"""Figures from recorded runs, as matplotlib Figures (Agg backend: files only, no screen).
+
+- :func:`run_figures`: the figures of one run, for every follower (``mwmr run`` writes them to
+  ``DIR/figures/``, ``mwmr plot DIR`` redraws them from the result files);
+- :func:`all_figures`: Figs. 3-32 of the paper for the three controllers of ``mwmr compare`` (``runs`` maps
+  controller -> RunResult, ``f`` names one follower's components).
+"""
 
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .results import sampled  # noqa: E402
+from .results import followers, formation_error, sampled  # noqa: E402
 
 COLORS = {"eso-asmc": "tab:red", "ratsmc": "tab:blue", "smc": "tab:green", "leader": "black"}
 LABELS = {"eso-asmc": "ESO-ASMC", "ratsmc": "RATSMC", "smc": "SMC"}
@@ -41,28 +45,170 @@ def _zoom(ax, window, t, series):
     ax.set_ylim(lo - pad, hi + pad)
 
 
-def trajectories(runs, f):
-    fig, ax = _fig("Fig. 3  Formation trajectory", "x [m]", "y [m]")
+#: Half-width of Fig. 3's zoom around the place where the controllers' paths differ most, in units of
+#: that largest difference (at least :data:`ZOOM_MIN_HALF_WIDTH`).
+ZOOM_SPREAD = 4.0
+ZOOM_MIN_HALF_WIDTH = 0.01
+#: At most this many followers get a colour of their own in one axes (then the colour cycle repeats).
+FOLLOWER_COLORS = plt.get_cmap("tab10")
+STYLES = ("-", "--", ":", "-.")
+
+
+def _path(ax, x, y, color, label, lw=1.0, ls="-"):
+    """A path with its start (circle) and end (square) marked."""
+    ax.plot(x, y, color=color, lw=lw, ls=ls, label=label)
+    ax.plot(x[:1], y[:1], "o", color=color, ms=5, mfc="white")
+    ax.plot(x[-1:], y[-1:], "s", color=color, ms=4)
+
+
+def _leader_plant(f_list):
+    return f_list[0]["leader"] if f_list and f_list[0].get("leader") else "leader"
+
+
+def _widest_spread(runs, plant):
+    """(x, y, spread): where the controllers' paths of ``plant`` are farthest apart, and how far."""
+    paths = [np.column_stack([r[f"{plant}.x"], r[f"{plant}.y"]]) for r in runs.values()]
+    n = min(len(p) for p in paths)
+    paths = [p[:n] for p in paths]
+    spread = np.max([np.hypot(*(a - b).T) for a in paths for b in paths], axis=0)
+    k = int(np.argmax(spread))
+    return paths[0][k, 0], paths[0][k, 1], float(spread[k])
+
+
+def trajectories(runs, f, all_followers=None):
+    """Fig. 3: leader and follower paths (start o, end square) for each controller (top); where the paths
+    overlap, a zoom around the place they differ most (bottom left) and each follower's distance from its
+    desired place over time, log scale (bottom right), tell the controllers apart."""
+    chains = all_followers or [f]
+    fig = plt.figure(figsize=(8.0, 7.0), constrained_layout=True)
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.3, 1.0))
+    ax, zoom, err = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
+    fig.suptitle("Fig. 3  Formation trajectory (o start, square end)")
     any_run = next(iter(runs.values()))
-    ax.plot(any_run["leader.x"], any_run["leader.y"], color=COLORS["leader"], lw=2, label="leader RL")
+    leader = _leader_plant(chains)
+    for a in (ax, zoom):
+        _path(a, any_run[f"{leader}.x"], any_run[f"{leader}.y"], COLORS["leader"], "leader RL", lw=2)
     for c, r in runs.items():
-        ax.plot(r[f"{f['plant']}.x"], r[f"{f['plant']}.y"], color=COLORS[c], lw=1, label=f"follower RF, {LABELS[c]}")
+        for i, g in enumerate(chains):
+            label = f"follower RF, {LABELS[c]}" if len(chains) == 1 else f"{g['plant']}, {LABELS[c]}"
+            for a in (ax, zoom):
+                _path(a, r[f"{g['plant']}.x"], r[f"{g['plant']}.y"], COLORS[c], label, ls=STYLES[i % len(STYLES)])
+            err.semilogy(r.time[:-1], formation_error(r, g), color=COLORS[c], lw=0.8, ls=STYLES[i % len(STYLES)],
+                         label=label)
+    x0, y0, spread = _widest_spread(runs, f["plant"])
+    half = max(ZOOM_SPREAD * spread, ZOOM_MIN_HALF_WIDTH)
+    zoom.set_xlim(x0 - half, x0 + half)
+    zoom.set_ylim(y0 - half, y0 + half)
+    zoom.set_title(f"zoom where the paths differ most ({spread:.2g} m apart)", fontsize=8)
+    ax.indicate_inset_zoom(zoom, edgecolor="gray")
+    for a, (xl, yl) in ((ax, ("x [m]", "y [m]")), (zoom, ("x [m]", "y [m]")), (err, ("t [s]", "formation error [m]"))):
+        a.set_xlabel(xl)
+        a.set_ylabel(yl)
+        a.grid(True, alpha=0.3)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper left")
+    err.set_title("|(lx, ly) - (lx_d, ly_d)|", fontsize=8)
     return fig
 
 
-def formation_states(runs, f):
-    fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
+def formation_states(runs, f, all_followers=None):
+    """Fig. 4: lx, ly, theta_e; one column of small multiples per controller, so overlapping curves of the
+    three controllers stay readable; every follower of the scenario in each."""
+    chains = all_followers or [f]
+    fig, axes = plt.subplots(3, len(runs), figsize=(3.2 * len(runs) + 1, 6), sharex=True, sharey="row",
+                             constrained_layout=True, squeeze=False)
     fig.suptitle("Fig. 4  States of the formation system")
-    for ax, var, unit in zip(axes, ("lx", "ly", "theta_e"), ("m", "m", "rad")):
-        for c, r in runs.items():
-            ax.plot(r.time[:-1], sampled(r, f"{f['mpc']}.{var}")[:-1], color=COLORS[c], label=LABELS[c])
-        ax.set_ylabel(f"{var} [{unit}]")
+    for col, (c, r) in enumerate(runs.items()):
+        axes[0, col].set_title(LABELS[c], color=COLORS[c])
+        for row, (var, unit) in enumerate(zip(("lx", "ly", "theta_e"), ("m", "m", "rad"))):
+            ax = axes[row, col]
+            for i, g in enumerate(chains):
+                color = COLORS[c] if len(chains) == 1 else FOLLOWER_COLORS(i % 10)
+                ax.plot(r.time[:-1], sampled(r, f"{g['mpc']}.{var}")[:-1], color=color, lw=1, label=g["mpc"])
+            if col == 0:
+                ax.set_ylabel(f"{var} [{unit}]")
+            ax.grid(True, alpha=0.3)
+        axes[-1, col].set_xlabel("t [s]")
+    if len(chains) > 1:
+        axes[0, 0].legend(fontsize=7)
+    return fig
+
+
+# -- the figures of one run (every follower) ----------------------------------------------------------
+def run_trajectories(result):
+    """Leader and every follower in the world frame, start (o) and end (square) marked."""
+    fs = followers(result.system)
+    fig, ax = _fig(f"{result.system.name}: trajectories (o start, square end)", "x [m]", "y [m]")
+    leader = _leader_plant(fs)
+    if f"{leader}.x" in result.columns:
+        _path(ax, result[f"{leader}.x"], result[f"{leader}.y"], COLORS["leader"], leader, lw=2)
+    for i, g in enumerate(fs):
+        _path(ax, result[f"{g['plant']}.x"], result[f"{g['plant']}.y"], FOLLOWER_COLORS(i % 10),
+              f"{g['plant']} ({g['controller']})")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def run_formation_error(result):
+    """Every follower's formation error |(lx, ly) - (lx_d, ly_d)| over time (log scale)."""
+    fs = [g for g in followers(result.system) if g["mpc"]]
+    fig, ax = _fig(f"{result.system.name}: formation error", ylabel="|(lx, ly) - (lx_d, ly_d)| [m]")
+    for i, g in enumerate(fs):
+        ax.semilogy(result.time[:-1], formation_error(result, g), color=FOLLOWER_COLORS(i % 10), lw=1,
+                    label=g["mpc"])
+    ax.legend(fontsize=7)
+    return fig
+
+
+def run_torques(result):
+    """Applied (saturated) torques, one panel per wheel, every follower."""
+    fs = followers(result.system)
+    fig, axes = plt.subplots(4, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
+    fig.suptitle(f"{result.system.name}: applied torques")
+    for w, ax in zip((1, 2, 3, 4), axes):
+        for i, g in enumerate(fs):
+            ax.plot(result.time[1:], result[f"{g['plant']}.tau_sat{w}"][1:], color=FOLLOWER_COLORS(i % 10),
+                    lw=0.8, label=g["plant"])
+        ax.set_ylabel(f"tau{w} [N m]")
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=7, ncol=4)
     axes[-1].set_xlabel("t [s]")
     return fig
+
+
+def run_qp(result):
+    """QP status (0 solved, 1 inaccurate, 2 failed) and iterations of every MPC at its samples."""
+    fs = [g for g in followers(result.system) if g["mpc"]]
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True, constrained_layout=True)
+    fig.suptitle(f"{result.system.name}: QP status and iterations")
+    for i, g in enumerate(fs):
+        color = FOLLOWER_COLORS(i % 10)
+        axes[0].step(result.time[:-1], sampled(result, f"{g['mpc']}.qp_status")[:-1], where="post", color=color,
+                     lw=1, label=g["mpc"])
+        axes[1].step(result.time[:-1], sampled(result, f"{g['mpc']}.qp_iterations")[:-1], where="post",
+                     color=color, lw=1, label=g["mpc"])
+    axes[0].set_ylabel("qp_status")
+    axes[0].set_yticks([0, 1, 2])
+    axes[1].set_ylabel("qp_iterations")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t [s]")
+    return fig
+
+
+#: The figures of one run: file name -> function of the run.
+RUN_FIGURES = {"trajectories": run_trajectories, "formation_error": run_formation_error,
+               "torques": run_torques, "qp": run_qp}
+
+
+def run_figures(result) -> list[tuple[str, object]]:
+    """(file name, function making the Figure) of the figures of one run that its components allow."""
+    fs = followers(result.system)
+    has_mpc = any(g["mpc"] for g in fs)
+    return [(name, (lambda fn=fn: fn(result))) for name, fn in RUN_FIGURES.items()
+            if fs and (has_mpc or name in ("trajectories", "torques"))]
 
 
 def mpc_increments(runs, f):
@@ -141,10 +287,11 @@ def wheel_signal(runs, f, wheel, num, var, what, unit):
     return fig
 
 
-def all_figures(runs, f):
-    """(file name, function making the Figure) for Figs. 3-32 (made one at a time by write_figures)."""
-    out = [("fig03_trajectories", lambda: trajectories(runs, f)),
-           ("fig04_formation_states", lambda: formation_states(runs, f)),
+def all_figures(runs, f, all_followers=None):
+    """(file name, function making the Figure) for Figs. 3-32 (made one at a time by write_figures); Figs. 3
+    and 4 draw ``all_followers`` (default: ``f`` alone)."""
+    out = [("fig03_trajectories", lambda: trajectories(runs, f, all_followers)),
+           ("fig04_formation_states", lambda: formation_states(runs, f, all_followers)),
            ("fig05_mpc_increments", lambda: mpc_increments(runs, f)),
            ("fig06_constraint3", lambda: constraint(runs, f)),
            ("fig07_constraint3_zoom", lambda: constraint(runs, f, zoom=True))]
@@ -166,14 +313,29 @@ def all_figures(runs, f):
     return out
 
 
-def write_figures(runs, f, out_dir: Path | str) -> list[Path]:
+def save_figures(makers, out_dir: Path | str) -> list[Path]:
+    """Make, save (PNG, atomically: a temporary name renamed into place) and close each figure in turn."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, make in all_figures(runs, f):
+    for name, make in makers:
         path = out / f"{name}.png"
+        tmp = out / f".{name}.tmp.png"
         fig = make()
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
+        try:
+            fig.savefig(tmp, dpi=DPI)
+        finally:
+            plt.close(fig)
+        tmp.replace(path)
         paths.append(path)
     return paths
+
+
+def write_figures(runs, f, out_dir: Path | str, all_followers=None) -> list[Path]:
+    """Figs. 3-32 of ``runs`` for follower ``f`` (Figs. 3-4 for ``all_followers``)."""
+    return save_figures(all_figures(runs, f, all_followers), out_dir)
+
+
+def write_run_figures(result, out_dir: Path | str) -> list[Path]:
+    """The figures of one run (:func:`run_figures`)."""
+    return save_figures(run_figures(result), out_dir)

@@ -18,7 +18,6 @@ component, the call and the time; every instance is terminated and freed in all 
 
 from __future__ import annotations
 
-import sys
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .progress import Progress
 from .system import COUPLINGS, System
 
 ENGINES = ("fmpy", "direct", "libcosim")
@@ -173,16 +173,6 @@ class RunResult:
         return out
 
 
-def _progress(total: int, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="step", mininterval=0.5, file=sys.stderr)
-
-
 def prepare_archives(system: System, fmu_dir: Path | str, workdir: Path | None = None) -> dict:
     """Build missing or stale FMUs in ``fmu_dir`` and extract the ones the system uses."""
     from fmus.build import ensure_built
@@ -193,7 +183,7 @@ def prepare_archives(system: System, fmu_dir: Path | str, workdir: Path | None =
     return {fmu: FMUArchive(paths[fmu], workdir) for fmu in {c.fmu for c in system.components}}
 
 
-def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus", progress: bool | None = None,
+def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None, progress: bool | None = None,
         archives: dict | None = None) -> RunResult:
     """Run ``system`` with ``engine``; never raises for a component failure (see ``RunResult.status``)."""
     if engine not in ENGINES:
@@ -242,7 +232,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
         jacobi = system.coupling == "jacobi"
         # Jacobi: outputs of a step from t to t + r h are published at t + r h (pending until then)
         pending: list = [None] * len(runtimes)
-        bar = _progress(n_steps, progress)
+        bar = Progress(n_steps, system.name, "step", progress)
         for k in range(n_steps):
             t = t0 + k * h
             source = values.copy() if jacobi else values
@@ -286,7 +276,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str = "build/fmus"
 
 
 # ------------------------------------------------------------------------------------------------
-def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: bool | None = None,
+def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bool | None = None,
                  workdir: Path | None = None) -> RunResult:
     """Run ``system`` in OSP libcosim (libcosimpy): export it as SSP, load the archive, step it at the base
     step and read every output after every step through a last-value observer.  libcosim couples
@@ -344,7 +334,7 @@ def run_libcosim(system: System, fmu_dir: Path | str = "build/fmus", progress: b
                 for ref in refs:
                     pending.append((index, ref, col))
                     col += 1
-            bar = _progress(n_steps, progress)
+            bar = Progress(n_steps, system.name, "step", progress)
             for k in range(n_steps):
                 if not execution.step(1):
                     raise StepFailure("libcosim", "step", t0 + k * h, _libcosim_error())

@@ -12,7 +12,10 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import platform
+import shutil
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -26,14 +29,16 @@ WHEELS = (1, 2, 3, 4)
 
 
 def followers(system) -> list[dict[str, str]]:
-    """Each follower's components, found from the connections: ctrl.tau -> plant, mpc.w_d -> ctrl."""
+    """Each follower's components, found from the connections: ctrl.tau -> plant, mpc.w_d -> ctrl,
+    leader.x -> mpc.x_l (None where a connection is missing)."""
     out = []
     for c in system.components:
         if c.fmu != "WheelController":
             continue
         plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == "tau1"), None)
         mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == "w_d1"), None)
-        out.append({"ctrl": c.name, "plant": plant, "mpc": mpc,
+        leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == "x_l"), None)
+        out.append({"ctrl": c.name, "plant": plant, "mpc": mpc, "leader": leader,
                     "controller": c.parameters.get("controller", "eso-asmc")})
     return out
 
@@ -48,6 +53,20 @@ def sampled(result, column: str) -> np.ndarray:
 def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:
     get = (lambda c: sampled(result, c)) if shift else (lambda c: result[c])
     return np.column_stack([get(f"{instance}.{prefix}{sep}{i}") for i in WHEELS])
+
+
+def formation_offset(result, mpc: str) -> tuple[float, float]:
+    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc`` (its parameters or the default)."""
+    given, default = result.parameters.get(mpc, {}), MPCParams().offset
+    return given.get("offset_1", default[0]), given.get("offset_2", default[1])
+
+
+def formation_error(result, f: dict) -> np.ndarray:
+    """Distance of (lx, ly) from the desired offset on the sample times ``t_0..t_{N-1}`` (the MPC's measurement
+    of (14), shifted onto its sample times by :func:`sampled`)."""
+    lx, ly = sampled(result, f"{f['mpc']}.lx")[:-1], sampled(result, f"{f['mpc']}.ly")[:-1]
+    offset = formation_offset(result, f["mpc"])
+    return M.formation_error(np.column_stack([lx, ly]), offset)
 
 
 def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
@@ -69,10 +88,7 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
     if any(reasons):
         not_available["table2.convergence_time"] = reasons
     if mpc is not None:
-        lx, ly = sampled(result, f"{mpc}.lx")[:-1], sampled(result, f"{mpc}.ly")[:-1]
-        given, default = result.parameters.get(mpc, {}), MPCParams().offset
-        offset = (given.get("offset_1", default[0]), given.get("offset_2", default[1]))
-        err = np.hypot(lx - offset[0], ly - offset[1])
+        err = formation_error(result, f)
         after = t[:-1] >= SETTLING_TIME
         w_d = wheel_matrix(result, mpc, "w_d", shift=True)[:-1]
         out["formation_error_final_m"] = float(err[-1])
@@ -163,21 +179,91 @@ def _json_safe(obj):
 
 
 def write_csv(result, path: Path) -> None:
-    with open(path, "w", newline="") as fh:
+    """``results.csv``: ``time``, then one column per ``instance.variable``; written to a temporary name and
+    renamed into place, so the file is either the whole new one or not there."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", *result.columns])
         for row in result.data:
             w.writerow([repr(float(x)) for x in row])
+    os.replace(tmp, path)
 
 
-def write_run(result, out_dir: Path | str, extra: dict | None = None) -> dict:
-    """Write ``results.csv``, ``run.json`` and ``metrics.json`` into ``out_dir``; returns the metrics."""
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary name in the same folder (an atomic rename)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+#: The files one run writes into its folder (``figures`` is a folder of PNG files).
+RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
+
+
+def clear_run(out: Path) -> None:
+    """Remove the previous run's files from ``out`` (``run.json`` first: a folder whose run.json is missing
+    holds no complete run), so that a folder never mixes two runs' files."""
+    for name in ("run.json", *RUN_FILES):
+        path = out / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.exists() or path.is_symlink():
+            path.unlink()
+
+
+class RunFilesError(ValueError):
+    """A results folder that cannot be read (the message names the file and the problem)."""
+
+
+def load_run(out_dir: Path | str):
+    """The run recorded in ``out_dir`` (``results.csv`` and ``run.json``) as a RunResult, for figures and
+    metrics after the fact.  The system is rebuilt from ``run.json`` as recorded (not validated again, so a
+    folder written by an older version still reads)."""
+    from .master import RunResult
+    from .system import Component, Connection, System
+
+    out = Path(out_dir)
+    try:
+        info = json.loads((out / "run.json").read_text())
+        sd = info["system"]
+        system = System(name=sd["name"], components=[Component(**c) for c in sd["components"]],
+                        connections=[Connection.parse(c) for c in sd["connections"]], start_time=sd["start_time"],
+                        stop_time=sd["stop_time"], step=sd["step"], coupling=sd["coupling"],
+                        source=sd.get("source", "<recorded>"))
+        with open(out / "results.csv", newline="") as fh:
+            header = next(csv.reader(fh))
+        data = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError, KeyError, TypeError, StopIteration) as exc:
+        raise RunFilesError(f"{out}: not a readable run folder (results.csv, run.json): {type(exc).__name__}: {exc}") \
+            from None
+    if header[0] != "time" or data.shape[1] != len(header):
+        raise RunFilesError(f"{out / 'results.csv'}: {len(header)} columns in the header, rows of {data.shape[1]}")
+    return RunResult(system, info.get("engine", "?"), header[1:], data, info.get("status", {}),
+                     info.get("wall_time_s", math.nan), info.get("parameters", {}))
+
+
+def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: bool = True) -> dict:
+    """Write ``results.csv``, ``metrics.json``, ``figures/`` (:func:`orchestration.figures.run_figures`) and,
+    last, ``run.json`` into ``out_dir``, each under a temporary name renamed into place, after removing the
+    previous run's files; ``run.json`` names the run (``run_id``) and the files that belong to it.  Returns
+    the metrics."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    clear_run(out)
+    run_id = uuid.uuid4().hex
     write_csv(result, out / "results.csv")
     metrics = (compute_metrics(result) if len(result.data) > 1 else
                {"followers": [], "complete": False, "not_available": "the run recorded no step: no metric"})
+    metrics["run_id"] = run_id
+    atomic_write_text(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))
+    files = ["results.csv", "metrics.json"]
+    if figures and len(result.data) > 1:
+        from .figures import write_run_figures
+
+        files += [f"figures/{p.name}" for p in write_run_figures(result, out / "figures")]
     run_info = {
+        "run_id": run_id,
         "scenario": result.system.name,
         "system": result.system.to_dict(),
         "parameters": result.parameters,
@@ -186,8 +272,8 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None) -> dict:
         "versions": versions(),
         "wall_time_s": result.wall_time,
         "status": result.status,
+        "files": files,
         **(extra or {}),
     }
-    (out / "run.json").write_text(json.dumps(_json_safe(run_info), indent=2))
-    (out / "metrics.json").write_text(json.dumps(_json_safe(metrics), indent=2))
+    atomic_write_text(out / "run.json", json.dumps(_json_safe(run_info), indent=2))
     return metrics

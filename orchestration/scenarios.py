@@ -17,8 +17,10 @@ MPC_PERIOD = 0.1
 PAPER_STOP = 80.0
 #: Formation offsets (lx_d, ly_d) of the ``formation`` scenario's four followers, m.
 FORMATION_OFFSETS = ((0.0, 0.2), (0.0, -0.2), (-0.3, 0.2), (-0.3, -0.2))
-#: Initial positions (x, y) of those followers, m (the first is the paper's follower).
-FORMATION_STARTS = ((-0.2, 0.0), (-0.2, -0.1), (-0.5, 0.1), (-0.5, -0.1))
+#: Initial positions (x, y) of those followers, m (the first is the paper's follower).  Their initial
+#: formation errors (x - lx_d, y - ly_d) all differ, (-0.2, -0.2), (-0.2, 0.1), (-0.2, -0.1), (-0.3, 0.15), so
+#: no two followers have the same transient (identical metrics would look like a copy bug).
+FORMATION_STARTS = ((-0.2, 0.0), (-0.2, -0.1), (-0.5, 0.1), (-0.6, -0.05))
 
 
 def follower_chain(i: int, offset: tuple[float, float], start: tuple[float, float], plant_step: float,
@@ -71,6 +73,16 @@ BUILT_IN = {
     "paper-euler": lambda: paper(step=EULER_STEP, method="euler", name="paper-euler"),
     "formation": lambda: formation(4),
 }
+#: One line on each built-in scenario (the command line's help lists them).
+DESCRIPTIONS = {
+    "paper": f"Section 5: one leader, one follower, {PAPER_STOP:g} s, RK4 at h = {PAPER_STEP:g} s",
+    "paper-euler": f"the same with forward Euler at h = {EULER_STEP:g} s, which reproduces Table 2",
+    "formation": f"one leader, four followers at distinct offsets, {PAPER_STOP:g} s",
+}
+
+
+def describe(name: str) -> str:
+    return DESCRIPTIONS[name]
 
 
 def resolve(scenario_or_file: str) -> System:

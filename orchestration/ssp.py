@@ -94,7 +94,7 @@ def system_structure(system: System) -> str:
     return parseString(ET.tostring(root, encoding="unicode")).toprettyxml(indent="  ")
 
 
-def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str = "build/fmus") -> Path:
+def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None = None) -> Path:
     """Write ``out_file`` (.ssp): SystemStructure.ssd and the FMUs the system uses (built when stale)."""
     from fmus.build import ensure_built
 

@@ -33,7 +33,6 @@ import itertools
 import json
 import math
 import os
-import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -41,6 +40,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .progress import Progress
 
 #: Varied quantities: name -> (kind, what it changes).  Scales multiply the true plant parameters (the
 #: controllers keep the nominal ones: model mismatch); offsets add to the followers' initial state.
@@ -62,8 +63,6 @@ DISTRIBUTIONS = ("uniform", "normal", "choice")
 _SWEEP_KEYS = {"name", "base", "samples", "seed", "engine", "stop_time"}
 #: A case "succeeds" when it ran to the end and its final formation error is below this, m.
 SUCCESS_FORMATION_ERROR = 1e-3
-#: Seconds between rewrites of the progress bar.
-PROGRESS_INTERVAL = 0.5
 
 
 class SpecError(ValueError):
@@ -294,7 +293,7 @@ def write_summary(out: Path, rows: list[dict]) -> Path:
 
 
 def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
-          limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str = "build/fmus",
+          limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str | None = None,
           progress: bool | None = None) -> dict:
     """Run the spec's cases that ``out`` does not hold yet; return counts and the summary path."""
     import dataclasses
@@ -313,7 +312,9 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     done = finished_rows(out)
     todo = [c for c in cases if c["id"] not in done]
     _atomic_write(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
-    fmu_dir = str(Path(fmu_dir).resolve())
+    from fmus.build import resolve_fmu_dir
+
+    fmu_dir = str(resolve_fmu_dir(fmu_dir).resolve())
     if spec.engine == "fmpy":
         ensure_built(fmu_dir)  # once, here: the workers only read them
     spec_dict = dataclasses.asdict(spec)
@@ -330,11 +331,7 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
         try:
             futures = {client.submit(run_case, spec_dict, c, fmu_dir, key=f"case-{c['id']}", pure=False): c
                        for c in todo}
-            bar = None
-            if progress if progress is not None else sys.stderr.isatty():
-                from tqdm import tqdm
-
-                bar = tqdm(total=len(todo), unit="case", mininterval=PROGRESS_INTERVAL, file=sys.stderr)
+            bar = Progress(len(todo), spec.name, "case", progress)
             for fut in as_completed(futures):
                 case = futures[fut]
                 try:
@@ -346,10 +343,8 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
                 _atomic_write(out / "cases" / f"{row['id']}.json", json.dumps(row))
                 done[row["id"]] = row
                 write_summary(out, list(done.values()))
-                if bar is not None:
-                    bar.update(1)
-            if bar is not None:
-                bar.close()
+                bar.update(1)
+            bar.close()
         finally:
             client.close()
             if cluster is not None:

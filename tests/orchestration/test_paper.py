@@ -19,6 +19,8 @@ def paper_runs(fmu_paths, tmp_path_factory):
     summary = compare("paper", out, engine="fmpy", fmu_dir=fmu_dir, figures=True, progress=False)
     assert summary["ok"], summary["statuses"]
     assert summary["comparable"]
+    assert summary["summary"][-1] == f"wrote {out} (table3.csv, table2.csv, report.md, figures/; one folder per run)"
+    assert len(summary["summary"]) < 30  # the short summary, not the whole report
     return {**summary["metrics"], "zero": summary["metrics_wd_dot_first_zero"]}, out
 
 

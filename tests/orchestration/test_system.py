@@ -1,6 +1,5 @@
 """System descriptions: TOML loading and the errors it reports."""
 
-import textwrap
 
 import pytest
 
