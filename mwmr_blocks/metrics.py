@@ -47,6 +47,10 @@ def integral_square(t, values, rule: str = "left") -> np.ndarray:
     return integral(t, np.asarray(values, dtype=float) ** 2, rule)
 
 
+#: The metrics of Table 3.
+TABLE3 = ("IAVE", "ISVE", "IAAE", "ISAE")
+
+
 def table3(t, e1, e2, rule: str = "left") -> dict[str, np.ndarray]:
     """Table 3 per wheel: IAVE = int|e1|, ISVE = int e1^2, IAAE = int|e2|, ISAE = int e2^2."""
     return {
@@ -62,6 +66,36 @@ IN_BAND_FROM_START = "never left the band: |error| <= threshold at every sample"
 NOT_CONVERGED = "not converged by the end of the run: |error| > threshold at the last sample"
 
 
+def last_exceedance(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> np.ndarray:
+    """Per column, the last time at which ``|error|`` exceeds ``threshold`` (NaN if it never does)."""
+    t, v = _series(t, error)
+    above = np.abs(v) > threshold
+    out = np.full(v.shape[1], np.nan)
+    for i in range(v.shape[1]):
+        idx = np.nonzero(above[:, i])[0]
+        if idx.size:
+            out[i] = t[idx[-1]]
+    return out
+
+
+def convergence_from(last_above, final_above) -> tuple[np.ndarray, list[str | None]]:
+    """The convergence times and reasons of :func:`convergence` from the last exceedance before the final
+    sample (:func:`last_exceedance`, NaN for none) and whether the final sample exceeds the threshold (so
+    that a run's samples can be seen a chunk at a time)."""
+    last_above = np.asarray(last_above, dtype=float)
+    times = np.full(len(last_above), np.nan)
+    reasons: list[str | None] = []
+    for i, (last, final) in enumerate(zip(last_above, np.asarray(final_above, dtype=bool))):
+        if final:
+            reasons.append(NOT_CONVERGED)
+        elif np.isnan(last):
+            reasons.append(IN_BAND_FROM_START)
+        else:
+            times[i] = last
+            reasons.append(None)
+    return times, reasons
+
+
 def convergence(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> tuple[np.ndarray, list[str | None]]:
     """Convergence time of Table 2 per column: the last time at which ``|error|`` exceeds ``threshold``
     (the project's definition, PAPER.md section 5), and a reason where it is not defined.
@@ -70,19 +104,7 @@ def convergence(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> tuple[np.
     (the error never exceeds the threshold: there is no transient to time) or :data:`NOT_CONVERGED` (it still
     exceeds it at the last sample, so the run is too short to tell); otherwise ``reasons[i]`` is None."""
     t, v = _series(t, error)
-    above = np.abs(v) > threshold
-    times = np.full(v.shape[1], np.nan)
-    reasons: list[str | None] = []
-    for i in range(v.shape[1]):
-        idx = np.nonzero(above[:, i])[0]
-        if not idx.size:
-            reasons.append(IN_BAND_FROM_START)
-        elif idx[-1] == len(t) - 1:
-            reasons.append(NOT_CONVERGED)
-        else:
-            times[i] = t[idx[-1]]
-            reasons.append(None)
-    return times, reasons
+    return convergence_from(last_exceedance(t[:-1], v[:-1], threshold), np.abs(v[-1]) > threshold)
 
 
 def convergence_time(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> np.ndarray:

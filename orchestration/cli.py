@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -39,28 +40,79 @@ def _progress(args) -> bool | None:
 
 
 def _run(args) -> int:
+    from . import interrupt, outdir
     from .master import run
     from .results import RUN_FILES, summary_lines, write_run
 
     try:
         system = _system_from_args(args)
-    except ValueError as exc:
+        out = Path(args.out or Path("out") / system.name)
+        every = _output_every(system, args.output_interval)
+        _check_disk(system, every, out)
+        with outdir.claim(out), interrupt.stop_on_signals():
+            result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args),
+                         csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
+            metrics = write_run(result, out, extra={"output_interval_s": every * system.step})
+    except outdir.FolderInUse as exc:
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out or Path("out") / system.name)
-    result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args))
-    metrics = write_run(result, out)
+    except ValueError as exc:  # input errors: system, parameters, output folder, FMU archives, run size
+        print(f"mwmr run: {exc}", file=sys.stderr)
+        return 2
+    s = result.status
     print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
-          f"{result.status['steps_done']}/{result.status['steps_planned']} steps in {result.wall_time:.2f} s")
+          f"{s['steps_done']}/{s['steps_planned']} steps in {result.wall_time:.2f} s, status {s['status']}")
     for line in summary_lines(metrics):
         print(line)
     print(f"wrote {out} ({', '.join(n + '/' if n == 'figures' else n for n in RUN_FILES)})")
+    if s["status"] == "interrupted":
+        print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[s["signal"]])
     if not result.ok:
-        s = result.status
-        print(f"mwmr run: FAILED: {s.get('component')}: {s.get('call')} at t = {s.get('time')}: {s.get('message')}"
-              f" (partial results in {out})", file=sys.stderr)
+        where = f"{s.get('component')}: {s.get('call')} at t = {s.get('time')}: " if s["status"] == "failed" else ""
+        print(f"mwmr run: {s['status'].upper()}: {where}{s.get('message')} (partial results in {out})",
+              file=sys.stderr)
         return 1
     return 0
+
+
+def _output_every(system, interval: float | None) -> int:
+    """``--output-interval`` as a whole number of base steps (an error unless it is a multiple of h)."""
+    if interval is None:
+        return 1
+    ratio = interval / system.step
+    if not (interval > 0 and abs(ratio - round(ratio)) <= 1e-9 * ratio and round(ratio) >= 1):
+        raise ValueError(f"--output-interval {interval!r} is invalid: must be a positive multiple of the base step "
+                         f"h = {system.step!r} s")
+    return int(round(ratio))
+
+
+def _keep_every(system, every: int) -> int:
+    """Rows kept in memory for the figures: every ``every``-th, thinned to about FIGURE_ROWS."""
+    from .master import FIGURE_ROWS
+
+    n = int(round((system.stop_time - system.start_time) / system.step))
+    return max(every, -(-n // FIGURE_ROWS))
+
+
+#: Bytes of one value in results.csv (about 20 characters and a comma), for the disk-space check.
+CSV_BYTES_PER_VALUE = 21
+
+
+def _check_disk(system, every: int, out: Path) -> None:
+    """Refuse a run whose results.csv would not fit on the output folder's disk."""
+    import shutil
+
+    from .system import interface
+
+    n_rows = int(round((system.stop_time - system.start_time) / system.step)) // every + 2
+    width = 1 + sum(sum(v["causality"] == "output" for v in interface(c.fmu).values()) for c in system.components)
+    need = n_rows * width * CSV_BYTES_PER_VALUE
+    probe = next((p for p in [out, *out.resolve().parents] if p.exists()), Path("/"))
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        raise ValueError(f"results.csv would need about {need / 2**30:.1f} GiB ({n_rows} rows x {width} columns), "
+                         f"{probe} has {free / 2**30:.1f} GiB free; use --output-interval to record fewer rows")
 
 
 def _compare(args) -> int:
@@ -201,6 +253,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", choices=tuple(LAWS), default=None,
                    help="wheel controller of every follower (default: the scenario's; eso-asmc for the built-ins)")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>)")
+    p.add_argument("--output-interval", type=float, default=None, metavar="T",
+                   help="record results.csv every T s, a multiple of the base step h (default: every step; the "
+                        "metrics always use every step)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("compare", help="ESO-ASMC, RATSMC and SMC on one scenario: Tables 2-3 beside the paper's, "

@@ -8,8 +8,10 @@ messages the FMU sent.  Values are set and read in batches (one ``fmi2SetReal``/
 from __future__ import annotations
 
 import shutil
-import weakref
 import tempfile
+import weakref
+import zipfile
+import zlib
 from ctypes import byref
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -83,17 +85,29 @@ class ComponentError(RuntimeError):
         super().__init__(f"{instance}: {call}{where} returned {status}{detail}")
 
 
+class FMUArchiveError(ValueError):
+    """An .fmu file that cannot be read or extracted (the message names the file)."""
+
+
 class FMUArchive:
     """An extracted .fmu: its model description and unzip folder (shared by all its instances)."""
 
     def __init__(self, path: Path | str, workdir: Path | None = None):
         self.path = Path(path)
-        self.md = read_model_description(str(self.path))
-        self.unzip_dir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"{self.path.stem}_", dir=workdir))
+        self.unzip_dir = None
+        try:
+            self.md = read_model_description(str(self.path))
+            self.unzip_dir = tempfile.mkdtemp(prefix=f"{self.path.stem}_", dir=workdir)
+            extract(str(self.path), unzipdir=self.unzip_dir)
+        except (zipfile.BadZipFile, zlib.error, KeyError, OSError, ValueError, SyntaxError) as exc:
+            self.cleanup()
+            raise FMUArchiveError(f"{self.path}: not a usable FMU ({type(exc).__name__}: {exc}); delete it to have "
+                                  f"it rebuilt, or rebuild with 'mwmr build-fmus --out {self.path.parent}'") from None
         self.variables = {v.name: v for v in self.md.modelVariables}
 
     def cleanup(self) -> None:
-        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        if self.unzip_dir is not None:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
 
 class FMUComponent:

@@ -18,6 +18,8 @@ component, the call and the time; every instance is terminated and freed in all 
 
 from __future__ import annotations
 
+import os
+import signal
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,8 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from . import interrupt
+from .divergence import Diverged, Monitor
 from .progress import Progress
-from .system import COUPLINGS, System
+from .record import Record, WriterError
+from .results import MetricsAccumulator
+from .system import COUPLINGS, System, SystemError_, interface, validate
 
 ENGINES = ("fmpy", "direct", "libcosim")
 #: libcosim counts time in integer nanoseconds.
@@ -44,11 +50,31 @@ class StepFailure(RuntimeError):
         super().__init__(f"{component}: {call}{where}: {message}")
 
 
-def failure_status(exc: Exception) -> dict[str, Any]:
-    """The run status of a failure: component, call, time and message (None where unknown)."""
+class Interrupted(RuntimeError):
+    def __init__(self, signum: int, time: float):
+        self.signum, self.time = signum, time
+        super().__init__(f"interrupted by {signal.Signals(signum).name} at t = {time:.6g} s")
+
+
+#: The kinds of run status: ``ok`` (ran to the stop time), ``failed`` (a component failed), ``diverged`` (a
+#: signal became non-finite or passed a divergence bound), ``interrupted`` (SIGINT/SIGTERM).
+STATUSES = ("ok", "failed", "diverged", "interrupted")
+
+
+def failure_status(exc: BaseException) -> dict[str, Any]:
+    """The run status of a run that stopped early: its kind (:data:`STATUSES`), component, call, time and
+    message (None where unknown)."""
     if isinstance(exc, StepFailure):
-        return {"ok": False, "component": exc.component, "call": exc.call, "time": exc.time, "message": exc.message}
-    return {"ok": False, "component": None, "call": None, "time": None, "message": f"{type(exc).__name__}: {exc}"}
+        return {"ok": False, "status": "failed", "component": exc.component, "call": exc.call, "time": exc.time,
+                "message": exc.message}
+    if isinstance(exc, Diverged):
+        return {"ok": False, "status": "diverged", "component": exc.quantity.split(".")[0], "call": None,
+                "time": exc.time, "quantity": exc.quantity, "value": exc.value, "message": f"diverged: {exc}"}
+    if isinstance(exc, Interrupted):
+        return {"ok": False, "status": "interrupted", "component": None, "call": None, "time": exc.time,
+                "signal": signal.Signals(exc.signum).name, "message": str(exc)}
+    return {"ok": False, "status": "failed", "component": None, "call": None, "time": None,
+            "message": f"{type(exc).__name__}: {exc}"}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -149,6 +175,10 @@ class RunResult:
     status: dict[str, Any]
     wall_time: float
     parameters: dict[str, dict] = field(default_factory=dict)
+    #: the metrics accumulated at every communication point while the run went on (None: from ``data``)
+    metrics: dict | None = None
+    #: the results.csv the run streamed (None: not streamed)
+    csv_path: Path | None = None
 
     @property
     def ok(self) -> bool:
@@ -180,32 +210,70 @@ def prepare_archives(system: System, fmu_dir: Path | str, workdir: Path | None =
     from .fmu import FMUArchive
 
     paths = ensure_built(fmu_dir)
-    return {fmu: FMUArchive(paths[fmu], workdir) for fmu in {c.fmu for c in system.components}}
+    archives: dict = {}
+    try:
+        for fmu in sorted({c.fmu for c in system.components}):
+            archives[fmu] = FMUArchive(paths[fmu], workdir)
+    except BaseException:  # a corrupt one (FMUArchiveError names it): the others extracted so far go too
+        for a in archives.values():
+            a.cleanup()
+        raise
+    return archives
+
+
+#: A run that keeps its record in memory (the API's default) refuses to start when the record would need
+#: more than this fraction of the memory available now (the command line streams to disk instead).
+MEMORY_FRACTION = 0.5
+#: The command line keeps at most about this many rows in memory for the figures (the CSV has them all).
+FIGURE_ROWS = 20_000
+
+
+def _available_memory() -> int:
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not on Linux
+        return 1 << 62
 
 
 def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None, progress: bool | None = None,
-        archives: dict | None = None) -> RunResult:
-    """Run ``system`` with ``engine``; never raises for a component failure (see ``RunResult.status``)."""
+        archives: dict | None = None, csv_path: Path | None = None, output_every: int = 1,
+        keep_every: int | None = None) -> RunResult:
+    """Run ``system`` with ``engine``; never raises for a component failure, a divergence or an interruption
+    (see ``RunResult.status``).  The system is validated first (parameter ranges, unconnected inputs): an
+    invalid one raises ``SystemError_`` before any FMU is instantiated.
+
+    ``csv_path``: stream ``results.csv`` there while running (every ``output_every``-th communication point
+    and the last).  ``keep_every``: keep every so many rows in memory (default ``output_every``; the metrics
+    always see every communication point).  Interruption: inside :func:`orchestration.interrupt.stop_on_signals`
+    a SIGINT or SIGTERM ends the run at the next communication point with status ``interrupted``."""
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
     if system.coupling not in COUPLINGS:
         raise ValueError(f"coupling = {system.coupling!r} is invalid: must be one of {', '.join(COUPLINGS)}")
+    validate(system)
     if engine == "libcosim":
         return run_libcosim(system, fmu_dir, progress)
     start = _time.perf_counter()
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
+    keep_every = output_every if keep_every is None else keep_every
+    width = 1 + sum(len(interface(c.fmu)) for c in system.components)  # an upper bound of the columns
+    need = 8 * width * (n_steps // keep_every + 2)
+    if need > MEMORY_FRACTION * _available_memory():
+        raise SystemError_(f"{system.source}: {system.name}: {n_steps} steps would keep {need / 2**30:.1f} GiB in "
+                           f"memory; record fewer rows (keep_every, or --output-interval on the command line)")
     order = system.step_order()
     own_archives = engine == "fmpy" and archives is None
     if own_archives:
         archives = prepare_archives(system, fmu_dir)
     runtime_cls = FMPyRuntime if engine == "fmpy" else DirectRuntime
     runtimes = []
-    rows = 0
-    status: dict[str, Any] = {"ok": True}
-    data = np.empty((0, 0))
+    status: dict[str, Any] = {"ok": True, "status": "ok"}
     columns: list[str] = []
+    record = None
+    acc = None
     bar = None
+    k = 0
     try:
         runtimes = [runtime_cls(c, {"archives": archives}) for c in order]
         index = {rt.name: i for i, rt in enumerate(runtimes)}
@@ -222,18 +290,30 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                     src_pos.append(offsets[index[conn.src]] + src_rt.outputs.index(conn.src_var))
             wiring.append((np.array(dst_pos, dtype=int), np.array(src_pos, dtype=int)))
         ratios = [int(round(system.component_step(c) / h)) for c in order]
-        data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
+        parameters = {c.name: dict(c.parameters) for c in system.components}
+        acc = MetricsAccumulator(system, columns, parameters)
+        record = Record(columns, every=output_every, keep=True, csv_path=csv_path, accumulator=acc,
+                        keep_every=keep_every)
+        monitor = Monitor(system, columns, system.divergence)
         values = np.empty(len(columns))
-        inputs = [np.zeros(len(rt.inputs)) for rt in runtimes]
+        inputs = []
+        for c, rt in zip(order, runtimes):
+            vec = np.zeros(len(rt.inputs))
+            for name, value in c.inputs.items():  # constant inputs (the others are connected)
+                vec[rt.inputs.index(name)] = value
+            inputs.append(vec)
         for i, rt in enumerate(runtimes):
             values[offsets[i]:offsets[i + 1]] = rt.initialize(t0)
-        data[0, 0], data[0, 1:] = t0, values
-        rows = 1
+        record.append(t0, values)
+        monitor.start(t0, values)
         jacobi = system.coupling == "jacobi"
         # Jacobi: outputs of a step from t to t + r h are published at t + r h (pending until then)
         pending: list = [None] * len(runtimes)
         bar = Progress(n_steps, system.name, "step", progress)
         for k in range(n_steps):
+            signum = interrupt.pending()
+            if signum is not None:
+                raise Interrupted(signum, t0 + k * h)
             t = t0 + k * h
             source = values.copy() if jacobi else values
             for i, rt in enumerate(runtimes):
@@ -251,16 +331,15 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                     if pending[i] is not None and (k + 1) % ratios[i] == 0:
                         values[offsets[i]:offsets[i + 1]] = pending[i]
                         pending[i] = None
-            data[k + 1, 0] = t0 + (k + 1) * h
-            data[k + 1, 1:] = values
-            rows = k + 2
-            if bar is not None and k % 100 == 0:
+            t_next = t0 + (k + 1) * h
+            record.append(t_next, values)
+            monitor.check(k + 1, t_next, values)
+            if k % 100 == 0:
                 bar.update(min(100, n_steps - k))
-    except Exception as exc:  # a component failure, or anything else: still a readable partial result
+    except Exception as exc:  # a failure, a divergence, an interruption: still a readable partial result
         status = failure_status(exc)
-    except KeyboardInterrupt:
-        status = {"ok": False, "component": None, "call": None, "time": t0 + max(rows - 1, 0) * h,
-                  "message": "interrupted"}
+    except KeyboardInterrupt:  # outside stop_on_signals
+        status = failure_status(Interrupted(signal.SIGINT, t0 + k * h))
     finally:
         if bar is not None:
             bar.close()
@@ -269,10 +348,20 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         if own_archives:
             for a in archives.values():
                 a.cleanup()
+        if record is not None:
+            try:
+                record.close()
+            except WriterError as exc:
+                if status["ok"]:
+                    status = failure_status(StepFailure("results.csv", "write", None, str(exc)))
+    rows = record.rows if record is not None else 0
     status.setdefault("steps_done", max(rows - 1, 0))
     status.setdefault("steps_planned", n_steps)
-    return RunResult(system, engine, columns, data[:rows], status, _time.perf_counter() - start,
-                     {c.name: dict(c.parameters) for c in system.components})
+    result = RunResult(system, engine, columns, record.data if record is not None else np.empty((0, 1)), status,
+                       _time.perf_counter() - start, {c.name: dict(c.parameters) for c in system.components})
+    result.metrics = acc.result(result.ok) if acc is not None and rows > 1 else None
+    result.csv_path = csv_path if record is not None and record.writer is None and csv_path else None
+    return result
 
 
 # ------------------------------------------------------------------------------------------------

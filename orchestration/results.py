@@ -26,6 +26,8 @@ from mwmr_blocks.params import CONVERGENCE_THRESHOLD, MPCParams
 #: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
 SETTLING_TIME = 20.0
 WHEELS = (1, 2, 3, 4)
+#: Constraint (3): w1 + w2 - w3 - w4 = 0 (the null space of J).
+CONSTRAINT3 = np.array([1.0, 1.0, -1.0, -1.0])
 
 
 def followers(system) -> list[dict[str, str]]:
@@ -69,45 +71,114 @@ def formation_error(result, f: dict) -> np.ndarray:
     return M.formation_error(np.column_stack([lx, ly]), offset)
 
 
-def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
-    t = result.time
-    ctrl, plant, mpc = f["ctrl"], f["plant"], f["mpc"]
-    e1 = wheel_matrix(result, ctrl, "e1", "_", shift=True)
-    e2 = wheel_matrix(result, ctrl, "e2", "_", shift=True)
-    f_true = wheel_matrix(result, plant, "f")
-    f_hat = wheel_matrix(result, ctrl, "f_hat", shift=True)
-    tau = wheel_matrix(result, ctrl, "tau", shift=True)[:-1]
-    tau_sat = wheel_matrix(result, plant, "tau_sat")[1:]
-    out = {"controller": f["controller"], "components": {k: f[k] for k in ("ctrl", "plant", "mpc")}}
-    out["table3"] = {k: v.tolist() for k, v in M.table3(t, e1, e2).items()}
-    out["table2"] = {k: v.tolist() for k, v in M.table2(t, f_true, f_hat, threshold).items()}
-    out["convergence_threshold"] = threshold
-    # every metric that is not a number says why (metrics.json writes NaN as null)
-    not_available: dict[str, object] = {}
-    reasons = M.convergence(t, f_true - f_hat, threshold)[1]
-    if any(reasons):
-        not_available["table2.convergence_time"] = reasons
-    if mpc is not None:
-        err = formation_error(result, f)
-        after = t[:-1] >= SETTLING_TIME
-        w_d = wheel_matrix(result, mpc, "w_d", shift=True)[:-1]
-        out["formation_error_final_m"] = float(err[-1])
-        out["formation_error_max_m"] = float(err.max())
-        if after.any():
-            out["formation_error_max_after_20s_m"] = float(err[after].max())
-        else:
-            out["formation_error_max_after_20s_m"] = math.nan
-            not_available["formation_error_max_after_20s_m"] = (
-                f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(t[-1]):g} s")
-        out["constraint3_desired_max"] = float(np.abs(w_d @ np.array([1.0, 1.0, -1.0, -1.0])).max())
-        status = sampled(result, f"{mpc}.qp_status")[:-1]
-        out["qp_failed_samples"] = int(np.sum(status == 2))
-    w = wheel_matrix(result, plant, "w")
-    out["constraint3_actual_max"] = float(np.abs(w @ np.array([1.0, 1.0, -1.0, -1.0])).max())
-    out["tau_commanded_max_abs"] = float(np.abs(tau).max()) if tau.size else math.nan
-    out["tau_applied_max_abs"] = float(np.abs(tau_sat).max()) if tau_sat.size else math.nan
-    out["not_available"] = not_available
-    return out
+class MetricsAccumulator:
+    """The metrics of a run (Tables 2 and 3 per wheel, formation error, torques, constraint (3), QP failures),
+    computed chunk by chunk from the rows ``[t, values...]`` of every communication point, so that their
+    memory does not depend on the run's length.
+
+    Alignment (see the module docstring): a plant's value recorded at ``t_k`` is its value at ``t_k``; a
+    sampler's value recorded at ``t_{k+1}`` is the one it computed from the inputs at ``t_k``.  So each pair
+    of consecutive rows ``(p, c)`` contributes the plant values of ``p`` and the sampler values of ``c`` at the
+    time ``t_p`` over ``t_c - t_p``: the left rule of :mod:`mwmr_blocks.metrics`, whose functions compute
+    every chunk's share (a chunk's first row is the previous chunk's last)."""
+
+    def __init__(self, system, columns: list[str], parameters: dict, threshold: float = CONVERGENCE_THRESHOLD):
+        self.threshold = threshold
+        self.index = {c: i + 1 for i, c in enumerate(columns)}  # +1: time is column 0
+        self.chains = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.e1_1" in self.index]
+        self.parameters = parameters
+        self.prev: np.ndarray | None = None
+        self.t0: float | None = None
+        self.acc = [self._empty(f) for f in self.chains]
+
+    def _cols(self, inst: str, prefix: str, sep: str = "") -> list[int]:
+        return [self.index[f"{inst}.{prefix}{sep}{w}"] for w in WHEELS]
+
+    def _empty(self, f: dict) -> dict:
+        a = {"t3": {k: np.zeros(4) for k in M.TABLE3}, "iae": np.zeros(4), "ise": np.zeros(4),
+             "last_above": np.full(4, np.nan), "c3_actual": 0.0, "c3_desired": 0.0, "qp_failed": 0,
+             "tau_cmd": math.nan, "tau_sat": math.nan, "err_final": math.nan, "err_max": -math.inf,
+             "err_max_after": -math.inf, "pairs": 0}
+        a["cols"] = {"e1": self._cols(f["ctrl"], "e1", "_"), "e2": self._cols(f["ctrl"], "e2", "_"),
+                     "f": self._cols(f["plant"], "f"), "f_hat": self._cols(f["ctrl"], "f_hat"),
+                     "tau": self._cols(f["ctrl"], "tau"), "tau_sat": self._cols(f["plant"], "tau_sat"),
+                     "w": self._cols(f["plant"], "w")}
+        if f["mpc"]:
+            a["cols"].update(w_d=self._cols(f["mpc"], "w_d"), lx=self.index[f"{f['mpc']}.lx"],
+                             ly=self.index[f"{f['mpc']}.ly"], qp=self.index[f"{f['mpc']}.qp_status"])
+            given, default = self.parameters.get(f["mpc"], {}), MPCParams().offset
+            a["offset"] = (given.get("offset_1", default[0]), given.get("offset_2", default[1]))
+        return a
+
+    def add(self, chunk: np.ndarray) -> None:
+        """Take the next rows (in order; the first call's first row is the initial one)."""
+        if not len(chunk):
+            return
+        if self.t0 is None:
+            self.t0 = float(chunk[0, 0])
+        rows = chunk if self.prev is None else np.vstack([self.prev[None, :], chunk])
+        self.prev = rows[-1].copy()
+        for f, a in zip(self.chains, self.acc):
+            cols = a["cols"]
+            a["c3_actual"] = max(a["c3_actual"], float(np.abs(rows[:, cols["w"]] @ CONSTRAINT3).max()))
+            if len(rows) < 2:
+                continue
+            t, p, c = rows[:, 0], rows[:-1], rows[1:]
+            a["pairs"] += len(c)
+            shifted = lambda idx: np.vstack([c[:, idx], c[-1:, idx]])  # noqa: E731 - sampler values on t_p
+            for k, v in M.table3(t, shifted(cols["e1"]), shifted(cols["e2"])).items():
+                a["t3"][k] += v
+            err = rows[:, cols["f"]] - shifted(cols["f_hat"])
+            a["iae"] += M.integral_abs(t, err)
+            a["ise"] += M.integral_square(t, err)
+            last = M.last_exceedance(t[:-1], err[:-1], self.threshold)
+            a["last_above"] = np.where(np.isnan(last), a["last_above"], last)
+            tau, tau_sat = np.abs(c[:, cols["tau"]]).max(), np.abs(c[:, cols["tau_sat"]]).max()
+            a["tau_cmd"] = float(tau) if math.isnan(a["tau_cmd"]) else max(a["tau_cmd"], float(tau))
+            a["tau_sat"] = float(tau_sat) if math.isnan(a["tau_sat"]) else max(a["tau_sat"], float(tau_sat))
+            if f["mpc"]:
+                e = M.formation_error(c[:, [cols["lx"], cols["ly"]]], a["offset"])
+                a["err_final"] = float(e[-1])
+                a["err_max"] = max(a["err_max"], float(e.max()))
+                after = p[:, 0] >= SETTLING_TIME
+                if after.any():
+                    a["err_max_after"] = max(a["err_max_after"], float(e[after].max()))
+                a["c3_desired"] = max(a["c3_desired"], float(np.abs(c[:, cols["w_d"]] @ CONSTRAINT3).max()))
+                a["qp_failed"] += int(np.sum(c[:, cols["qp"]] == 2))
+
+    def result(self, complete: bool) -> dict:
+        """The metrics of every follower (the dict ``metrics.json`` holds)."""
+        return {"followers": [self._follower(f, a) for f, a in zip(self.chains, self.acc)], "complete": complete}
+
+    def _follower(self, f: dict, a: dict) -> dict:
+        cols = a["cols"]
+        last = self.prev
+        out = {"controller": f["controller"], "components": {k: f[k] for k in ("ctrl", "plant", "mpc")},
+               "table3": {k: v.tolist() for k, v in a["t3"].items()}}
+        # the convergence time: the pairs' samples, then the last sample (its estimate is the last recorded)
+        final_err = last[cols["f"]] - last[cols["f_hat"]]
+        times, reasons = M.convergence_from(a["last_above"], np.abs(final_err) > self.threshold)
+        out["table2"] = {"convergence_time": times.tolist(), "IAE": a["iae"].tolist(), "ISE": a["ise"].tolist()}
+        out["convergence_threshold"] = self.threshold
+        not_available: dict[str, object] = {}
+        if any(reasons):
+            not_available["table2.convergence_time"] = reasons
+        if f["mpc"]:
+            out["formation_error_final_m"] = a["err_final"]
+            out["formation_error_max_m"] = a["err_max"]
+            if a["err_max_after"] > -math.inf:
+                out["formation_error_max_after_20s_m"] = a["err_max_after"]
+            else:
+                out["formation_error_max_after_20s_m"] = math.nan
+                not_available["formation_error_max_after_20s_m"] = (
+                    f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s")
+            out["constraint3_desired_max"] = a["c3_desired"]
+            out["qp_failed_samples"] = a["qp_failed"]
+        out["constraint3_actual_max"] = a["c3_actual"]
+        out["tau_commanded_max_abs"] = a["tau_cmd"]
+        out["tau_applied_max_abs"] = a["tau_sat"]
+        out["not_available"] = not_available
+        return out
 
 
 #: Units of the per-wheel metrics (e1 in rad/s, e2 in rad, f in rad/s^2, integrated over s).
@@ -150,8 +221,13 @@ def summary_lines(metrics: dict) -> list[str]:
 
 
 def compute_metrics(result, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
-    return {"followers": [follower_metrics(result, f, threshold) for f in followers(result.system)],
-            "complete": result.ok}
+    """The metrics of a run: those its master accumulated while it ran (at every communication point, whatever
+    was kept in memory), else those of its recorded rows."""
+    if getattr(result, "metrics", None) is not None and threshold == CONVERGENCE_THRESHOLD:
+        return result.metrics
+    acc = MetricsAccumulator(result.system, result.columns, result.parameters, threshold)
+    acc.add(result.data)
+    return acc.result(result.ok)
 
 
 def versions() -> dict:
@@ -201,10 +277,10 @@ def atomic_write_text(path: Path, text: str) -> None:
 RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 
 
-def clear_run(out: Path) -> None:
+def clear_run(out: Path, names=RUN_FILES) -> None:
     """Remove the previous run's files from ``out`` (``run.json`` first: a folder whose run.json is missing
     holds no complete run), so that a folder never mixes two runs' files."""
-    for name in ("run.json", *RUN_FILES):
+    for name in ("run.json", *names) if "run.json" in names else names:
         path = out / name
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
@@ -250,11 +326,16 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
     the metrics."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    clear_run(out)
+    for name in ("run.json", "metrics.json", "figures"):  # the previous run's (results.csv: replaced below)
+        clear_run(out, (name,))
     run_id = uuid.uuid4().hex
-    write_csv(result, out / "results.csv")
-    metrics = (compute_metrics(result) if len(result.data) > 1 else
+    if getattr(result, "csv_path", None) != out / "results.csv":  # not streamed there by the master
+        write_csv(result, out / "results.csv")
+    metrics = (compute_metrics(result) if result.metrics is not None or len(result.data) > 1 else
                {"followers": [], "complete": False, "not_available": "the run recorded no step: no metric"})
+    metrics["success"] = bool(result.ok)
+    if not result.ok:
+        metrics["reason"] = f"{result.status.get('status', 'failed')}: {result.status.get('message')}"
     metrics["run_id"] = run_id
     atomic_write_text(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))
     files = ["results.csv", "metrics.json"]

@@ -46,6 +46,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .divergence import Bounds
+
 COUPLINGS = ("gauss-seidel", "jacobi")
 #: Default Gauss-Seidel order by FMU: samplers first, then the continuous parts.
 DEFAULT_ORDER = ("FormationMPC", "WheelController", "MecanumPlant", "MecanumLeader")
@@ -63,6 +65,8 @@ class Component:
     fmu: str
     parameters: dict[str, Any] = field(default_factory=dict)
     step: float | None = None
+    #: constant values of inputs that no connection feeds (every other input must be connected)
+    inputs: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -97,6 +101,8 @@ class System:
     coupling: str = "gauss-seidel"
     order: list[str] | None = None
     source: str = "<built-in>"
+    #: what counts as divergence while the system runs (TOML: the ``[divergence]`` table)
+    divergence: Bounds = field(default_factory=Bounds)
 
     def component(self, name: str) -> Component:
         for c in self.components:
@@ -135,6 +141,7 @@ class System:
             "step": self.step, "coupling": self.coupling, "order": [c.name for c in self.step_order()],
             "components": [dataclasses.asdict(c) for c in self.components],
             "connections": [str(c) for c in self.connections],
+            "divergence": dataclasses.asdict(self.divergence),
         }
 
 
@@ -155,6 +162,15 @@ def interface(fmu: str) -> dict[str, dict]:
     for n in cls.BLOCK.outputs:
         out[n] = {"causality": "output", "kind": "real", "unit": SIGNALS[n][0]}
     return out
+
+
+def block_parameters(fmu: str, values: dict) -> dict:
+    """The validated parameter dataclasses of a component of ``fmu`` (ParameterError naming the FMU variable,
+    the value and its range)."""
+    from fmus.adapter import group_params
+    from fmus.build import slave_class
+
+    return group_params(slave_class(fmu).GROUPS, values)
 
 
 def _fail(system: System, entry: str, what: str) -> None:
@@ -197,6 +213,15 @@ def validate(system: System) -> None:
                 _fail(system, f"{entry}.parameters.{p}", f"{value!r} must be a number")
             if kind == "integer" and float(value) != int(value):
                 _fail(system, f"{entry}.parameters.{p}", f"{value!r} must be an integer")
+        for name, value in c.inputs.items():
+            if name not in vars_ or vars_[name]["causality"] != "input":
+                _fail(system, f"{entry}.inputs.{name}", f"{c.fmu} has no input {name!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                _fail(system, f"{entry}.inputs.{name}", f"{value!r} must be a finite number")
+        try:  # the ranges of the parameter dataclasses, before any FMU is instantiated
+            block_parameters(c.fmu, c.parameters)
+        except ValueError as exc:
+            _fail(system, f"{entry}.parameters", str(exc))
         step = system.component_step(c)
         if not (isinstance(step, (int, float)) and step > 0):
             _fail(system, f"{entry}.step", f"{step!r} must be a positive number")
@@ -225,17 +250,25 @@ def validate(system: System) -> None:
         key = (conn.dst, conn.dst_var)
         if key in seen_inputs:
             _fail(system, entry, f"input {conn.dst}.{conn.dst_var} is already fed by '{seen_inputs[key]}'")
+        if conn.dst_var in system.component(conn.dst).inputs:
+            _fail(system, entry, f"input {conn.dst}.{conn.dst_var} is fed and also given a constant value")
         seen_inputs[key] = conn
+    for c in system.components:
+        loose = [n for n, v in interface(c.fmu).items() if v["causality"] == "input"
+                 and (c.name, n) not in seen_inputs and n not in c.inputs]
+        if loose:
+            _fail(system, f"component {c.name!r}", f"input(s) {', '.join(loose)} are not connected (connect them, or "
+                                                   f"give them a value in the component's 'inputs' table)")
 
 
 _SYSTEM_KEYS = {"name", "start_time", "stop_time", "step", "coupling", "order"}
-_COMPONENT_KEYS = {"name", "fmu", "parameters", "step"}
+_COMPONENT_KEYS = {"name", "fmu", "parameters", "step", "inputs"}
 
 
 def from_dict(data: dict, source: str) -> System:
     """A System from parsed TOML data; unknown keys and wrong types are errors naming the entry."""
     stub = System(name="", components=[], connections=[], source=source)
-    unknown = set(data) - {"system", "components", "connections"}
+    unknown = set(data) - {"system", "components", "connections", "divergence"}
     if unknown:
         _fail(stub, "top level", f"unknown key(s) {', '.join(sorted(unknown))}")
     head = data.get("system", {})
@@ -264,7 +297,11 @@ def from_dict(data: dict, source: str) -> System:
         step = rc.get("step")
         if step is not None and (isinstance(step, bool) or not isinstance(step, (int, float))):
             _fail(stub, f"{entry}.step", f"{step!r} must be a number")
-        comps.append(Component(rc["name"], rc["fmu"], dict(params), None if step is None else float(step)))
+        inputs = rc.get("inputs", {})
+        if not isinstance(inputs, dict):
+            _fail(stub, f"{entry}.inputs", "must be a table of input name = value")
+        comps.append(Component(rc["name"], rc["fmu"], dict(params), None if step is None else float(step),
+                               dict(inputs)))
     conns = []
     raw_conns = data.get("connections", [])
     if not isinstance(raw_conns, list):
@@ -289,6 +326,16 @@ def from_dict(data: dict, source: str) -> System:
         if not isinstance(head["order"], list) or not all(isinstance(n, str) for n in head["order"]):
             _fail(stub, "system.order", "must be an array of component names")
         kwargs["order"] = list(head["order"])
+    div = data.get("divergence", {})
+    if not isinstance(div, dict):
+        _fail(stub, "divergence", "must be a table")
+    unknown = set(div) - {f.name for f in dataclasses.fields(Bounds)}
+    if unknown:
+        _fail(stub, "divergence", f"unknown key(s) {', '.join(sorted(unknown))}")
+    try:
+        kwargs["divergence"] = Bounds(**div)
+    except ValueError as exc:
+        _fail(stub, "divergence", str(exc))
     system = System(name=str(head.get("name", Path(source).stem)), components=comps, connections=conns,
                     source=source, **kwargs)
     validate(system)
@@ -301,6 +348,8 @@ def load(path: Path | str) -> System:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise SystemError_(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise SystemError_(f"{path}: not a text file (a system file is TOML)") from None
     except OSError as exc:
-        raise SystemError_(f"{path}: cannot be read: {exc}") from None
+        raise SystemError_(f"{path}: cannot be read: {exc.strerror or exc}") from None
     return from_dict(data, str(path))

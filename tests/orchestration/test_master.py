@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from orchestration.master import run
+from orchestration.results import compute_metrics
 from orchestration.scenarios import paper
 from orchestration.system import Component
 
@@ -62,28 +63,64 @@ def test_structured_array(runs):
     assert s.dtype.names[0] == "time" and "plant1.x" in s.dtype.names
 
 
-def test_failure_keeps_partial_result_and_names_component(archives):
-    # an absurd disturbance overflows the plant's wheel speeds: the controller refuses the infinite input
+def test_non_finite_signal_is_a_divergence_with_a_name(archives):
+    # an absurd disturbance overflows the plant's wheel speeds in the first step
     system = paper().with_overrides(stop_time=20.0, parameters_by_fmu={"MecanumPlant": {"dist_amplitude": 1e308}})
     for engine in ("fmpy", "direct"):
         r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
         assert not r.ok
-        assert r.status["component"] == "ctrl1"
-        assert r.status["call"] in ("fmi2DoStep", "step")
-        assert "w3" in r.status["message"]
+        assert r.status["status"] == "diverged"
+        assert r.status["quantity"].startswith("plant1.") and not np.isfinite(r.status["value"])
         assert r.status["time"] == pytest.approx(0.01)
-        assert 1 <= len(r.data) < 2001
-        assert np.all(np.isfinite(r.data[:, 0]))
+        assert len(r.data) == 2 and np.all(np.isfinite(r.data[:, 0]))
 
 
-def test_invalid_parameter_fails_at_initialisation(archives):
+def test_unstable_loop_ends_diverged_not_ok(archives):
+    """True Iz and Iw 3x nominal: the loop is unstable (commanded torques ~1e8 N m, formation error of metres);
+    the run stops with status diverged, naming the bound."""
+    system = paper().with_overrides(stop_time=80.0, parameters_by_fmu={"MecanumPlant": {"Iz": 600.0, "Iw": 15.0}})
+    r = run(system, engine="fmpy", archives=archives, progress=False)
+    assert r.status["status"] == "diverged", r.status
+    assert ("formation error of plant1" in r.status["quantity"] or r.status["quantity"].startswith("ctrl1.tau")
+            or not np.isfinite(r.status["value"])), r.status
+    assert r.status["time"] < 80.0
+    m = compute_metrics(r)
+    assert m["complete"] is False
+
+
+def test_divergence_bounds_are_configurable(tmp_path):
+    from orchestration.divergence import Bounds
+    from orchestration.system import SystemError_, load
+
+    spec = tmp_path / "s.toml"
+    body = ('[system]\nstop_time = 1.0\n\n[divergence]\nBOUNDS\n\n[[components]]\nname = "p"\nfmu = "MecanumPlant"\n'
+            'inputs = { tau1 = 0.0, tau2 = 0.0, tau3 = 0.0, tau4 = 0.0 }\n')
+    spec.write_text(body.replace("BOUNDS", "formation_error_rise = 0.5\ntorque_factor = 10.0"))
+    assert load(spec).divergence == Bounds(formation_error_rise=0.5, torque_factor=10.0)
+    spec.write_text(body.replace("BOUNDS", "torque_factor = -1.0"))
+    with pytest.raises(SystemError_, match="torque_factor = -1.0"):
+        load(spec)
+
+
+def test_bad_parameters_and_loose_inputs_are_refused_before_any_fmu(monkeypatch):
+    from orchestration import fmu as fmu_module
+    from orchestration.system import SystemError_
+
+    def never(*args, **kwargs):
+        raise AssertionError("an FMU was instantiated")
+
+    monkeypatch.setattr(fmu_module.FMUComponent, "instantiate", never)
     system = paper().with_overrides(stop_time=1.0)
     system.components.append(Component("extra", "MecanumPlant", {"m": -5.0}))
-    for engine in ("fmpy", "direct"):
-        r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
-        assert not r.ok
-        assert r.status["component"] == "extra"
-        assert "parameter m" in r.status["message"]
+    with pytest.raises(SystemError_, match=r"component 'extra'.parameters: parameter m: .*m = -5.0"):
+        run(system, engine="fmpy", progress=False)
+    system.components[-1] = Component("extra", "MecanumPlant", {})
+    with pytest.raises(SystemError_, match=r"component 'extra': input\(s\) tau1, tau2, tau3, tau4 are not connected"):
+        run(system, engine="fmpy", progress=False)
+    system.components[-1] = Component("extra", "MecanumPlant", {}, inputs={n: 1.0 for n in ("tau1", "tau2", "tau3",
+                                                                                               "tau4")})
+    r = run(system, engine="direct", progress=False)  # constant inputs: it runs (direct: no FMU here)
+    assert r.ok and r["extra.w1"][-1] > r["extra.w1"][0]
 
 
 def test_cli_run_writes_result_files(tmp_path, fmu_paths):
@@ -126,16 +163,26 @@ def test_convergence_time_says_why_it_is_missing():
     assert np.isnan(times[:2]).all() and times[2] == pytest.approx(0.4)
 
 
-def test_cli_run_failure_exits_non_zero(tmp_path, fmu_paths):
+def test_cli_run_input_errors_exit_2_before_running(tmp_path, fmu_paths):
     spec = tmp_path / "bad.toml"
     spec.write_text('[system]\nstop_time = 1.0\n\n[[components]]\nname = "p"\nfmu = "MecanumPlant"\n'
-                    'parameters = { substeps = 0 }\n')
+                    'parameters = { substeps = 0 }\ninputs = { tau1 = 0.0, tau2 = 0.0, tau3 = 0.0, tau4 = 0.0 }\n')
     fmu_dir = next(iter(fmu_paths.values())).parent
-    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", str(spec), "--out", str(tmp_path / "o"),
-                           "--fmu-dir", str(fmu_dir)], capture_output=True, text=True)
-    assert proc.returncode == 1
-    assert "p: fmi2ExitInitializationMode" in proc.stderr and "substeps" in proc.stderr
-    assert (tmp_path / "o" / "run.json").exists()
+    cmd = [sys.executable, "-m", "orchestration.cli", "run"]
+    proc = subprocess.run([*cmd, str(spec), "--out", str(tmp_path / "o"), "--fmu-dir", str(fmu_dir)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "component 'p'.parameters: parameter substeps" in proc.stderr
+    assert not (tmp_path / "o" / "run.json").exists()
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(bytes(range(256)))
+    proc = subprocess.run([*cmd, str(binary), "--fmu-dir", str(fmu_dir)], capture_output=True, text=True)
+    assert proc.returncode == 2 and f"{binary}: not a text file" in proc.stderr
+    afile = tmp_path / "a-file"
+    afile.write_text("x")
+    proc = subprocess.run([*cmd, "paper", "--out", str(afile), "--fmu-dir", str(fmu_dir)], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2 and "is a file, not a folder" in proc.stderr
 
 
 def test_interrupt_keeps_the_partial_result(monkeypatch):
@@ -152,5 +199,5 @@ def test_interrupt_keeps_the_partial_result(monkeypatch):
 
     monkeypatch.setattr(master.DirectRuntime, "step", step)
     r = run(paper().with_overrides(stop_time=1.0), engine="direct", progress=False)
-    assert not r.ok and r.status["message"] == "interrupted"
+    assert not r.ok and r.status["status"] == "interrupted" and r.status["signal"] == "SIGINT"
     assert 2 <= len(r.data) < 101 and np.all(np.isfinite(r.data))

@@ -1,0 +1,35 @@
+"""The CSV writer process of :mod:`orchestration.record`: ``python -m orchestration.csvwriter FILE WIDTH``.
+
+Reads from stdin a header line, then float64 rows of WIDTH values (native byte order), and writes FILE:
+the header, then one line per row with every value as ``repr`` (shortest exact round trip).  Exits 0 when
+stdin closes after whole rows, 1 (with a message on stderr) otherwise.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+#: Rows formatted per read.
+BATCH = 1024
+
+
+def main(path: str, width: int) -> int:
+    src = sys.stdin.buffer
+    row_bytes = 8 * width
+    with open(path, "w", newline="") as out:
+        out.write(src.readline().decode())
+        while True:
+            data = src.read(row_bytes * BATCH)
+            if not data:
+                return 0
+            if len(data) % row_bytes:
+                print(f"csvwriter: {len(data)} bytes is not a whole number of rows of {width}", file=sys.stderr)
+                return 1
+            rows = np.frombuffer(data, dtype="<f8").reshape(-1, width).tolist()
+            out.write("".join(",".join(map(repr, r)) + "\n" for r in rows))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1], int(sys.argv[2])))

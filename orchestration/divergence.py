@@ -1,0 +1,112 @@
+"""Divergence is a failure with a name: the bounds a run is held to while it runs.
+
+A run stops with status ``diverged`` (time, quantity, value) when any recorded signal becomes NaN or
+infinite (checked at every communication point), or, checked every :data:`CHECK_EVERY` communication
+points, when a follower's formation error (Eq. (14) from the leader's and the follower's poses) exceeds its
+initial value by more than ``formation_error_rise``, or when a commanded torque stays above
+``torque_factor`` x tau_max (the plant's torque limit) for ``torque_duration``.  The defaults are
+:class:`Bounds`'; a system file sets others in its ``[divergence]`` table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from mwmr_blocks.params import MPCParams, RobotParams
+
+#: Communication points between two checks of the formation and torque bounds (the non-finite check runs at
+#: every one): at h = 0.01 s, every 0.1 s.
+CHECK_EVERY = 10
+
+
+@dataclasses.dataclass(frozen=True)
+class Bounds:
+    """What counts as divergence; every field in SI units."""
+
+    #: m: a follower's formation error may exceed its initial value by this much.
+    formation_error_rise: float = 1.0
+    #: a commanded torque above this many times the plant's tau_max ...
+    torque_factor: float = 100.0
+    #: s: ... for this long is divergence.
+    torque_duration: float = 1.0
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+                raise ValueError(f"divergence.{f.name} = {v!r} is invalid: must be a positive finite number")
+
+
+class Diverged(RuntimeError):
+    def __init__(self, time: float, quantity: str, value: float, bound: str):
+        self.time, self.quantity, self.value, self.bound = time, quantity, value, bound
+        super().__init__(f"{quantity} = {value:.6g} at t = {time:.6g} s ({bound})")
+
+
+class Monitor:
+    """Checks the vector of recorded values (``columns`` order) at each communication point."""
+
+    def __init__(self, system, columns: list[str], bounds: Bounds | None = None):
+        from .results import followers
+
+        self.bounds = bounds or Bounds()
+        self.columns = columns
+        index = {c: i for i, c in enumerate(columns)}
+        self.chains = [f for f in followers(system) if f["leader"] and f["plant"] and f["mpc"]
+                       and f"{f['leader']}.x" in index and f"{f['plant']}.x" in index]
+        pose = lambda inst: [index[f"{inst}.{v}"] for v in ("x", "y", "theta")]  # noqa: E731
+        self.leader_idx = np.array([pose(f["leader"]) for f in self.chains], dtype=int).reshape(-1, 3)
+        self.plant_idx = np.array([pose(f["plant"]) for f in self.chains], dtype=int).reshape(-1, 3)
+        default = MPCParams().offset
+        params = {c.name: c.parameters for c in system.components}
+        self.offset = np.array([[params[f["mpc"]].get(f"offset_{j}", default[j - 1]) for j in (1, 2)]
+                                for f in self.chains], dtype=float).reshape(-1, 2)
+        ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.tau1" in index]
+        self.tau_idx = np.array([index[f"{f['ctrl']}.tau{w}"] for f in ctrls for w in (1, 2, 3, 4)], dtype=int)
+        tau_max = [params[f["plant"]].get("tau_max", RobotParams().tau_max) for f in ctrls for _ in range(4)]
+        self.tau_limit = self.bounds.torque_factor * np.array(tau_max, dtype=float)
+        self.over_since = np.full(len(self.tau_idx), np.nan)
+        self.error0: np.ndarray | None = None
+
+    def _formation_error(self, values: np.ndarray) -> np.ndarray:
+        """Eq. (14): the follower's position in the leader frame, its distance from the desired offset."""
+        lead, fol = values[self.leader_idx], values[self.plant_idx]
+        dx, dy, th = fol[:, 0] - lead[:, 0], fol[:, 1] - lead[:, 1], lead[:, 2]
+        lx = dx * np.cos(th) + dy * np.sin(th)
+        ly = -dx * np.sin(th) + dy * np.cos(th)
+        return np.hypot(lx - self.offset[:, 0], ly - self.offset[:, 1])
+
+    def start(self, t: float, values: np.ndarray) -> None:
+        self.check_finite(t, values)
+        self.error0 = self._formation_error(values)
+
+    def check_finite(self, t: float, values: np.ndarray) -> None:
+        if not np.isfinite(values).all():
+            i = int(np.argmin(np.isfinite(values)))
+            raise Diverged(t, self.columns[i], float(values[i]), "not a finite number")
+
+    def check(self, k: int, t: float, values: np.ndarray) -> None:
+        """Raise :class:`Diverged` if a bound is passed at communication point ``k`` (time ``t``)."""
+        self.check_finite(t, values)
+        if k % CHECK_EVERY:
+            return
+        b = self.bounds
+        if len(self.chains):
+            err = self._formation_error(values)
+            worst = int(np.argmax(err - self.error0))
+            if err[worst] > self.error0[worst] + b.formation_error_rise:
+                raise Diverged(t, f"formation error of {self.chains[worst]['plant']}", float(err[worst]),
+                               f"initial {self.error0[worst]:.3g} m + bound {b.formation_error_rise:g} m")
+        if len(self.tau_idx):
+            tau = values[self.tau_idx]
+            over = np.abs(tau) > self.tau_limit
+            self.over_since = np.where(over, np.where(np.isnan(self.over_since), t, self.over_since), np.nan)
+            held = np.where(over, t - self.over_since, -1.0)
+            i = int(np.argmax(held))
+            if held[i] >= b.torque_duration:
+                raise Diverged(t, self.columns[self.tau_idx[i]], float(tau[i]),
+                               f"|tau| above {b.torque_factor:g} x tau_max = {self.tau_limit[i]:g} N m for "
+                               f"{b.torque_duration:g} s")
