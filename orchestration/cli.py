@@ -167,14 +167,21 @@ def _sweep(args) -> int:
 
     try:
         spec = load_spec(args.spec)
+        if args.stop_time is not None and not args.stop_time > 0:
+            raise SpecError(f"--stop-time {args.stop_time!r} is invalid: must be positive")
+        if args.limit is not None and args.limit < 1:
+            raise SpecError(f"--limit {args.limit!r} is invalid: must be a positive integer")
     except SpecError as exc:
         print(f"mwmr sweep: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or Path("out") / f"sweep-{spec.name}")
     res = sweep(spec, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit, stop_time=args.stop_time,
-                fmu_dir=args.fmu_dir, progress=_progress(args))
+                fmu_dir=args.fmu_dir, progress=_progress(args), keep_failed=args.keep_failed)
     print(f"{spec.name}: {res['cases']} cases, {res['ran']} run now, {res['skipped']} already done, "
           f"{res['failed_total']} failed in all; {res['wall_time_s']:.1f} s -> {res['summary']}")
+    if res["cases"] and not res["ok_total"]:
+        print(f"mwmr sweep: every case failed (see {res['summary']})", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -302,6 +309,8 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--limit", type=int, default=None, metavar="N", help="run only the first N cases (default: all)")
     p.add_argument("--stop-time", type=float, default=None, metavar="T",
                    help="stop time of every case, s (default: the base scenario's)")
+    p.add_argument("--keep-failed", action="store_true",
+                   help="on resume, do not run the failed cases again (default: they are retried)")
     p.add_argument("--quiet", action="store_true", help="no progress (default: a bar, or a line every 5 s)")
     _fmu_dir_option(p)
     p.set_defaults(func=_sweep)

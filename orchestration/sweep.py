@@ -37,7 +37,7 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -86,7 +86,7 @@ def load_spec(path: Path | str) -> SweepSpec:
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise SpecError(f"{path}: cannot be read as TOML: {exc}") from None
     return spec_from_dict(data, str(path))
 
@@ -136,15 +136,42 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
                 fail(f"vary.{name}", f"a {dist} distribution needs a real quantity, {name} is {kind}")
             for v in args:
                 _check_value(fail, f"vary.{name}.{dist}", kind if dist == "choice" else "real", v)
+            if dist == "uniform" and not args[0] < args[1]:
+                fail(f"vary.{name}.uniform", f"{args!r}: lo must be below hi")
+            if dist == "normal" and not args[1] >= 0:
+                fail(f"vary.{name}.normal", f"{args!r}: the standard deviation must not be negative")
             rand[name] = {dist: list(args)}
         else:
             fail(f"vary.{name}", f"{value!r} must be a list (grid) or a table (distribution)")
+    from .scenarios import resolve
+
+    try:
+        resolve(head["base"])
+    except ValueError as exc:
+        fail("sweep.base", str(exc))
     return SweepSpec(name=str(head.get("name", Path(source).stem)), base=head["base"], samples=samples, seed=seed,
                      engine=engine, stop_time=None if stop is None else float(stop), grid=grid, random=rand,
                      source=source)
 
 
+def _choices(name: str):
+    """The names a string quantity accepts (None: any)."""
+    if name == "controller":
+        from mwmr_blocks.controllers import LAWS
+
+        return tuple(LAWS)
+    if name == "qp":
+        from mwmr_blocks.qp import BACKENDS
+
+        return tuple(BACKENDS)
+    return None
+
+
 def _check_value(fail, entry, kind, v):
+    name = entry.split(".")[1] if entry.startswith("vary.") else ""
+    allowed = _choices(name)
+    if allowed is not None and isinstance(v, str) and v not in allowed:
+        fail(entry, f"{v!r} is not one of {', '.join(allowed)}")
     if kind == "string" and not isinstance(v, str):
         fail(entry, f"{v!r} must be a string")
     if kind == "integer" and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
@@ -153,11 +180,27 @@ def _check_value(fail, entry, kind, v):
         fail(entry, f"{v!r} must be a finite number")
 
 
-def expand(spec: SweepSpec) -> list[dict]:
-    """The cases of a spec, in a fixed order: ``{"id": ..., "sample": s, <quantity>: value, ...}``."""
+def context_hash(spec: SweepSpec) -> str:
+    """What decides every case's result besides its own values: the base system's contents (components,
+    parameters, connections, steps, coupling), the stop time, the engine and the source hash of the blocks and
+    FMUs.  Part of every case id, so that a resume under other settings runs the cases again."""
+    from fmus.build import source_hash
+
+    from .scenarios import resolve
+
+    base = resolve(spec.base)
+    stop = spec.stop_time if spec.stop_time is not None else base.stop_time
+    text = json.dumps({"base": base.to_dict(), "stop_time": stop, "engine": spec.engine, "sources": source_hash()},
+                      sort_keys=True, default=str)
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+def expand(spec: SweepSpec, limit: int | None = None) -> Iterator[dict]:
+    """The cases of a spec, in a fixed order, one at a time (``limit``: only the first ones are made):
+    ``{"id": ..., "sample": s, <quantity>: value, ...}``."""
     names = sorted(spec.grid)
-    combos = list(itertools.product(*(spec.grid[n] for n in names))) if names else [()]
-    cases = []
+    context = context_hash(spec)
+    n = 0
     for s in range(spec.samples):
         rng = np.random.default_rng([spec.seed, s])
         draws = {}
@@ -169,12 +212,13 @@ def expand(spec: SweepSpec) -> list[dict]:
                 draws[name] = float(rng.normal(args[0], args[1]))
             else:
                 draws[name] = args[int(rng.integers(len(args)))]
-        for combo in combos:
+        for combo in itertools.product(*(spec.grid[n_] for n_ in names)):
+            if limit is not None and n >= limit:
+                return
             values = {**dict(zip(names, combo)), **draws}
-            key = json.dumps({"sample": s, **values}, sort_keys=True)
-            cid = f"{len(cases):05d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}"
-            cases.append({"id": cid, "sample": s, **values})
-    return cases
+            key = json.dumps({"sample": s, **values, "context": context}, sort_keys=True)
+            yield {"id": f"{n:05d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}", "sample": s, **values}
+            n += 1
 
 
 # ------------------------------------------------------------------------------------------------
@@ -238,10 +282,12 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
             row["formation_error_final_m"] = max(f.get("formation_error_final_m", math.nan) for f in fs)
             row["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
             row["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
-        row["status"] = "ok" if result.ok else "failed"
+        st = result.status
+        row["status"] = st.get("status", "ok" if result.ok else "failed")  # ok, failed, diverged, interrupted
         row["success"] = bool(result.ok and row.get("formation_error_final_m", math.inf) < SUCCESS_FORMATION_ERROR)
-        row["error"] = "" if result.ok else (f"{result.status.get('component')}: {result.status.get('call')} "
-                                            f"at t = {result.status.get('time')}: {result.status.get('message')}")
+        row["error"] = "" if result.ok else (st.get("message") if row["status"] != "failed" else
+                                            f"{st.get('component')}: {st.get('call')} at t = {st.get('time')}: "
+                                            f"{st.get('message')}")
     except Exception as exc:  # anything: recorded, the sweep goes on
         row["status"] = "failed"
         row["success"] = False
@@ -294,8 +340,10 @@ def write_summary(out: Path, rows: list[dict]) -> Path:
 
 def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
           limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str | None = None,
-          progress: bool | None = None) -> dict:
-    """Run the spec's cases that ``out`` does not hold yet; return counts and the summary path."""
+          progress: bool | None = None, keep_failed: bool = False) -> dict:
+    """Run the spec's cases that ``out`` does not hold yet (made under the same settings: see
+    :func:`context_hash`), and again those that failed unless ``keep_failed``; return counts and the summary
+    path."""
     import dataclasses
 
     from dask.distributed import Client, LocalCluster, as_completed
@@ -306,11 +354,9 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
         spec = dataclasses.replace(spec, stop_time=float(stop_time))
     out = Path(out)
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    cases = expand(spec)
-    if limit is not None:
-        cases = cases[:limit]
+    cases = list(expand(spec, limit))
     done = finished_rows(out)
-    todo = [c for c in cases if c["id"] not in done]
+    todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]
     _atomic_write(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
     from fmus.build import resolve_fmu_dir
 
@@ -356,5 +402,5 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
 
         write_sweep_figures(spec, rows, out / "figures")
     return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "failed_now": failures,
-            "failed_total": sum(r["status"] != "ok" for r in rows), "wall_time_s": time.perf_counter() - start,
-            "summary": str(summary)}
+            "failed_total": sum(r["status"] != "ok" for r in rows), "ok_total": sum(r["status"] == "ok" for r in rows),
+            "wall_time_s": time.perf_counter() - start, "summary": str(summary)}

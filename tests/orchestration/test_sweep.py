@@ -55,9 +55,29 @@ def test_resume_runs_only_the_missing_cases(first_sweep, fmu_dir):
     # a case lost (never written) is run again, and only that one
     victim = sorted((out / "cases").glob("*.json"))[2]
     victim.unlink()
-    again = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False)
+    again = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False, keep_failed=True)
     assert (again["ran"], again["skipped"]) == (1, 7)
     assert len(_rows(out / "summary.csv")) == 8
+    # without --keep-failed the failed case is retried (and fails again, with its reason)
+    retry = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False)
+    assert (retry["ran"], retry["skipped"], retry["failed_total"]) == (1, 7, 1)
+
+
+def test_resume_under_other_settings_runs_the_cases_again(first_sweep, fmu_dir, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(first_sweep[0], out)
+    spec = spec_from_dict(SPEC, "<test>")
+    other = sweep(spec, out, workers=1, fmu_dir=fmu_dir, progress=False, limit=2, stop_time=0.3)
+    assert (other["ran"], other["skipped"]) == (2, 0)
+    rows = _rows(out / "summary.csv")
+    assert len(rows) == 2  # the summary holds this campaign's cases only
+    ids_05 = {c["id"] for c in expand(spec, 2)}
+    import dataclasses
+
+    ids_03 = {c["id"] for c in expand(dataclasses.replace(spec, stop_time=0.3), 2)}
+    assert ids_05.isdisjoint(ids_03) and {r["id"] for r in rows} == ids_03
 
 
 def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir):
@@ -71,16 +91,16 @@ def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir):
 def test_expansion_is_deterministic_and_paired():
     spec = spec_from_dict({"sweep": {"base": "paper", "samples": 3, "seed": 1},
                            "vary": {"controller": ["eso-asmc", "smc"], "mass_scale": {"uniform": [0.7, 1.3]}}}, "<t>")
-    a, b = expand(spec), expand(spec)
+    a, b = list(expand(spec)), list(expand(spec))
     assert a == b and len(a) == 6
     # every grid point sees the same draw of a sample
     by_sample = {}
     for c in a:
         by_sample.setdefault(c["sample"], set()).add(c["mass_scale"])
     assert all(len(v) == 1 for v in by_sample.values())
-    other = expand(spec_from_dict({"sweep": {"base": "paper", "samples": 3, "seed": 2},
-                                   "vary": {"controller": ["eso-asmc", "smc"], "mass_scale": {"uniform": [0.7, 1.3]}}},
-                                  "<t>"))
+    other = list(expand(spec_from_dict({"sweep": {"base": "paper", "samples": 3, "seed": 2},
+                                        "vary": {"controller": ["eso-asmc", "smc"],
+                                                 "mass_scale": {"uniform": [0.7, 1.3]}}}, "<t>")))
     assert [c["mass_scale"] for c in other] != [c["mass_scale"] for c in a]
 
 
@@ -92,6 +112,11 @@ def test_expansion_is_deterministic_and_paired():
     ({"sweep": {}}, "sweep.base"),
     ({"sweep": {"base": "paper", "speed": 1}}, "unknown key(s) speed"),
     ({"sweep": {"base": "paper"}, "vary": {"controller": [3]}}, "must be a string"),
+    ({"sweep": {"base": "paper"}, "vary": {"mass_scale": {"uniform": [1.3, 0.7]}}}, "lo must be below hi"),
+    ({"sweep": {"base": "paper"}, "vary": {"mass_scale": {"normal": [1.0, -0.1]}}}, "must not be negative"),
+    ({"sweep": {"base": "no-such-scenario"}}, "sweep.base: scenario 'no-such-scenario'"),
+    ({"sweep": {"base": "paper"}, "vary": {"controller": ["eso-asmc", "pid"]}}, "'pid' is not one of"),
+    ({"sweep": {"base": "paper"}, "vary": {"qp": {"choice": ["osqp", "gurobi"]}}}, "'gurobi' is not one of"),
 ])
 def test_spec_errors_name_the_entry(data, expected):
     with pytest.raises(SpecError) as err:
@@ -105,7 +130,36 @@ def test_example_spec_expands_to_300_cases():
     from orchestration.sweep import load_spec
 
     spec = load_spec(Path(__file__).resolve().parents[2] / "examples" / "robustness.toml")
-    cases = expand(spec)
+    cases = list(expand(spec))
     assert len(cases) == 300
     assert {c["controller"] for c in cases} == {"eso-asmc", "ratsmc", "smc"}
     assert all(0.7 <= c["mass_scale"] <= 1.3 and 0.5 <= c["disturbance_scale"] <= 2.0 for c in cases)
+
+
+def test_limit_never_expands_more_cases_than_it_runs():
+    import itertools
+    import time
+
+    spec = spec_from_dict({"sweep": {"base": "paper", "samples": 5_000_000},
+                           "vary": {"mass_scale": {"uniform": [0.7, 1.3]}}}, "<t>")
+    start = time.perf_counter()
+    cases = list(expand(spec, 2))
+    assert len(cases) == 2 and time.perf_counter() - start < 30  # a bound that only a full expansion misses
+    assert cases == list(itertools.islice(expand(spec), 2))
+
+
+def test_cli_sweep_input_errors_exit_2_and_all_failed_exits_1(tmp_path, fmu_dir):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[sweep]\nbase = "paper"\n[vary]\nmass_scale = { uniform = [1.3, 0.7] }\n')
+    cmd = [sys.executable, "-m", "orchestration.cli", "sweep"]
+    proc = subprocess.run([*cmd, str(bad), "--out", str(tmp_path / "o"), "--fmu-dir", str(fmu_dir)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "lo must be below hi" in proc.stderr
+    failing = tmp_path / "failing.toml"
+    failing.write_text('[sweep]\nbase = "paper"\nstop_time = 0.2\n[vary]\nmass_scale = [-1.0]\n')
+    proc = subprocess.run([*cmd, str(failing), "--workers", "1", "--out", str(tmp_path / "f"), "--fmu-dir",
+                           str(fmu_dir), "--quiet"], capture_output=True, text=True)
+    assert proc.returncode == 1 and "every case failed" in proc.stderr

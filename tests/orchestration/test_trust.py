@@ -1,0 +1,118 @@
+"""Runs that cannot silently give a wrong answer: folder ownership, signals, input checks, bounded memory."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+MWMR = [sys.executable, "-m", "orchestration.cli"]
+
+
+def _fmu_dir(fmu_paths):
+    return str(next(iter(fmu_paths.values())).parent)
+
+
+def _wait_for(path: Path, timeout: float = 60.0):
+    end = time.monotonic() + timeout
+    while not path.exists():
+        if time.monotonic() > end:
+            raise AssertionError(f"{path} did not appear")
+        time.sleep(0.05)
+
+
+def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
+    out = tmp_path / "out"
+    first = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "30", "--out", str(out), "--fmu-dir",
+                              _fmu_dir(fmu_paths), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    try:
+        _wait_for(out / ".mwmr-run.lock")
+        second = subprocess.run([*MWMR, "run", "paper", "--stop-time", "1", "--out", str(out), "--fmu-dir",
+                                 _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2
+        assert f"in use by another mwmr run (pid {first.pid})" in second.stderr
+    finally:
+        first_out, first_err = first.communicate(timeout=300)
+    assert first.returncode == 0, first_err
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"]["status"] == "ok" and info["system"]["stop_time"] == 30.0
+    assert not (out / ".mwmr-run.lock").exists()
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3001 and all(r.count(",") == rows[0].count(",") for r in rows)
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_run_keeps_a_partial_result_and_cleans_up(tmp_path, fmu_paths, signum, code):
+    out = tmp_path / "out"
+    work = tmp_path / "tmp"
+    work.mkdir()
+    proc = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "3600", "--out", str(out), "--fmu-dir",
+                             _fmu_dir(fmu_paths)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "TMPDIR": str(work)})
+    _wait_for(out / ".mwmr-run.lock")
+    time.sleep(1.5)  # well into the simulated hour
+    proc.send_signal(signum)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == code, stderr
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"]["status"] == "interrupted" and info["status"]["signal"] == signal.Signals(signum).name
+    assert "Fatal" not in stderr and "KeyboardInterrupt" not in stderr
+    assert 0 < info["status"]["steps_done"] < info["status"]["steps_planned"]
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 2 + info["status"]["steps_done"]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["success"] is False and metrics["reason"].startswith("interrupted")
+    assert metrics["run_id"] == info["run_id"]
+    assert list(work.iterdir()) == []  # the extracted FMUs are gone
+
+
+def test_a_corrupt_fmu_is_named_before_anything_runs(tmp_path, fmu_paths):
+    bad = tmp_path / "fmus"
+    bad.mkdir()
+    for name, path in fmu_paths.items():
+        (bad / path.name).write_bytes(path.read_bytes())
+    target = bad / "MecanumPlant.fmu"
+    with zipfile.ZipFile(target) as z:
+        info = next(i for i in z.infolist() if i.filename.endswith("plant.py"))
+    data = bytearray(target.read_bytes())
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    data[start:start + 16] = bytes(16)  # the member's compressed bytes: a CRC error on extraction
+    target.write_bytes(bytes(data))
+    proc = subprocess.run([*MWMR, "run", "paper", "--stop-time", "1", "--out", str(tmp_path / "o"), "--fmu-dir",
+                           str(bad), "--quiet"], capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert f"{target}: not a usable FMU" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_paths):
+    out = tmp_path / "o"
+    proc = subprocess.run([*MWMR, "run", "paper", "--stop-time", "2", "--output-interval", "0.1", "--out", str(out),
+                           "--fmu-dir", _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    times = [float(r.split(",")[0]) for r in (out / "results.csv").read_text().splitlines()[1:]]
+    assert times == pytest.approx([0.1 * k for k in range(21)])
+    bad = subprocess.run([*MWMR, "run", "paper", "--output-interval", "0.015", "--out", str(tmp_path / "b"),
+                          "--fmu-dir", _fmu_dir(fmu_paths)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--output-interval 0.015 is invalid" in bad.stderr
+
+
+def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
+    """Peak RSS of a run 10 x as long (direct engine, so that the test stays short) within 1.3 x (the
+    benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs)."""
+    peaks = {}
+    for stop in (80, 800):
+        proc = subprocess.run([sys.executable, "-m", "tests.orchestration.peak_rss", "run", "paper", "--engine",
+                               "direct", "--stop-time", str(stop), "--out", str(tmp_path / f"r{stop}"), "--fmu-dir",
+                               _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True, cwd=ROOT)
+        res = json.loads(proc.stdout.splitlines()[-1])
+        assert res["exit"] == 0, proc.stderr
+        peaks[stop] = res["peak_rss"]
+    assert peaks[800] <= 1.3 * peaks[80], peaks
