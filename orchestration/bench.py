@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shutil
 import time
 from pathlib import Path
 
@@ -224,7 +225,81 @@ def format_table(res: dict) -> str:
     return "\n".join(lines)
 
 
-def main(quick: bool, json_path: str | None, fmu_dir=None) -> int:
+#: Simulated lengths of the long-run benchmark (``mwmr bench --long``), s: the paper's 80 s, 1 h and 10 h.
+LONG_RUNS = (80.0, 3600.0, 36000.0)
+QUICK_LONG_RUNS = (8.0, 80.0)
+#: The cost of writing results.csv is measured (two more runs) up to this simulated length, s.
+WRITE_COST_MAX_STOP = 3600.0
+_PEAK_RSS_CHILD = ("import json, resource, sys, time; from orchestration.cli import main; t = time.perf_counter(); "
+                   "code = main(sys.argv[1:]); print(json.dumps({'exit': code, 'wall_s': time.perf_counter() - t, "
+                   "'peak_rss_bytes': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))")
+#: The master alone, with or without results.csv streamed (the same rows kept in memory either way).
+_RUN_CHILD = ("import json, sys; from pathlib import Path; from orchestration.cli import _keep_every; "
+              "from orchestration.master import run; from orchestration.scenarios import paper; "
+              "s = paper().with_overrides(stop_time=float(sys.argv[1])); csv = sys.argv[3] or None; "
+              "r = run(s, fmu_dir=sys.argv[2], progress=False, csv_path=Path(csv) if csv else None, "
+              "keep_every=_keep_every(s, 1)); print(json.dumps({'ok': r.ok, 'wall_s': r.wall_time}))")
+
+
+def _child(code: str, args: list[str]) -> dict:
+    """``code`` in a fresh Python process with ``args``; its last line of output, as JSON."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
+    try:
+        return json.loads(proc.stdout.splitlines()[-1])
+    except (IndexError, ValueError):
+        return {"exit": proc.returncode, "error": proc.stderr[-500:]}
+
+
+def bench_long_runs(stops=LONG_RUNS, fmu_dir=None, out_dir: Path | str | None = None) -> dict:
+    """The paper scenario through the FMUs for each simulated length: wall time and peak RSS of ``mwmr run``
+    (results.csv streamed at every step, metrics, figures), and the master alone with and without results.csv
+    streamed (the difference is what writing costs in wall time; its writer is a second process)."""
+    import tempfile
+
+    from fmus.build import ensure_built, resolve_fmu_dir
+
+    fmu_dir = str(resolve_fmu_dir(fmu_dir))
+    ensure_built(fmu_dir)
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="mwmr-long-", dir=out_dir) as tmp:
+        for stop in stops:
+            cli = _child(_PEAK_RSS_CHILD, ["run", "paper", "--stop-time", repr(stop), "--fmu-dir", fmu_dir, "--quiet",
+                                           "--out", f"{tmp}/cli"])
+            csv = f"{tmp}/cli/results.csv"
+            csv_mb = os.path.getsize(csv) / 2**20 if os.path.exists(csv) else 0.0
+            shutil.rmtree(f"{tmp}/cli", ignore_errors=True)
+            compare = stop <= WRITE_COST_MAX_STOP
+            with_csv = _child(_RUN_CHILD, [repr(stop), fmu_dir, f"{tmp}/results.csv"]) if compare else {}
+            without = _child(_RUN_CHILD, [repr(stop), fmu_dir, ""]) if compare else {}
+            Path(f"{tmp}/results.csv").unlink(missing_ok=True)
+            v = {"wall_s": cli.get("wall_s"), "peak_rss_mb": cli.get("peak_rss_bytes", 0) / 2**20, "csv_mb": csv_mb,
+                 "exit": cli.get("exit"), "run_wall_s_with_csv": with_csv.get("wall_s"),
+                 "run_wall_s_without_csv": without.get("wall_s")}
+            if with_csv.get("wall_s") and without.get("wall_s"):
+                v["csv_share_of_wall"] = (with_csv["wall_s"] - without["wall_s"]) / without["wall_s"]
+            out[f"{stop:g}"] = v
+    first = out[f"{stops[0]:g}"]["peak_rss_mb"]
+    for v in out.values():
+        v["peak_rss_ratio_to_first"] = v["peak_rss_mb"] / first if first else None
+    return out
+
+
+def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False) -> int:
+    if long:
+        res = {"machine": machine(), "long_runs": bench_long_runs(QUICK_LONG_RUNS if quick else LONG_RUNS, fmu_dir)}
+        for stop, v in res["long_runs"].items():
+            line = (f"paper {stop} s: mwmr run {v['wall_s']:.1f} s, peak RSS {v['peak_rss_mb']:.0f} MB "
+                    f"({v['peak_rss_ratio_to_first']:.2f} x the first), results.csv {v['csv_mb']:.0f} MB, exit {v['exit']}")
+            if v.get("run_wall_s_with_csv"):
+                line += (f"; master {v['run_wall_s_with_csv']:.1f} s with results.csv, "
+                         f"{v['run_wall_s_without_csv']:.1f} s without (writing +{100 * v['csv_share_of_wall']:.1f} %)")
+            print(line)
+        if json_path:
+            Path(json_path).write_text(json.dumps(res, indent=2))
+        return 0
     res = bench(quick=quick, fmu_dir=fmu_dir)
     print(format_table(res))
     if json_path:

@@ -188,7 +188,7 @@ def _sweep(args) -> int:
 def _bench(args) -> int:
     from .bench import main as bench_main
 
-    return bench_main(args.quick, args.json, args.fmu_dir)
+    return bench_main(args.quick, args.json, args.fmu_dir, long=args.long)
 
 
 EXAMPLES = """examples:
@@ -318,6 +318,9 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="benchmarks: MPC step per QP back end, co-simulation overhead, scaling")
     p.add_argument("--quick", action="store_true", help="a short run (smoke test; figures not representative)")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON to FILE")
+    p.add_argument("--long", action="store_true",
+                   help="only the long-run benchmark: the paper scenario for 80 s, 1 h and 10 h of simulated time "
+                        "(wall time, peak RSS, what writing results.csv costs; about 15 minutes)")
     _fmu_dir_option(p)
     p.set_defaults(func=_bench)
     return parser
