@@ -116,18 +116,24 @@ def _check_disk(system, every: int, out: Path) -> None:
 
 
 def _compare(args) -> int:
+    from . import interrupt, outdir
     from .compare import compare
 
     out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
-        summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir, stop_time=args.stop_time,
-                          qp=args.qp, coupling=args.coupling, figures=not args.no_figures,
-                          variant=not args.no_variant, progress=_progress(args))
+        with outdir.claim(out), interrupt.stop_on_signals():
+            summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir,
+                              stop_time=args.stop_time, qp=args.qp, coupling=args.coupling,
+                              figures=not args.no_figures, variant=not args.no_variant, progress=_progress(args))
     except ValueError as exc:
         print(f"mwmr compare: {exc}", file=sys.stderr)
         return 2
     for line in summary["summary"]:
         print(line)
+    stopped = [st for st in summary["statuses"].values() if st.get("status") == "interrupted"]
+    if stopped:
+        print(f"mwmr compare: {stopped[0]['message']} (partial results in {out})", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[stopped[0]["signal"]])
     if not summary["ok"]:
         print(f"mwmr compare: a run failed (see {out}/report.md)", file=sys.stderr)
         return 1
@@ -154,11 +160,10 @@ def _export_ssp(args) -> int:
     from .ssp import export_ssp
 
     try:
-        system = resolve(args.scenario)
+        print(export_ssp(resolve(args.scenario), args.out, args.fmu_dir))
     except ValueError as exc:
         print(f"mwmr export-ssp: {exc}", file=sys.stderr)
         return 2
-    print(export_ssp(system, args.out, args.fmu_dir))
     return 0
 
 

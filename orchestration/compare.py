@@ -66,6 +66,8 @@ def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progres
         result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
         followers = write_run(result, out / c, figures=figures)["followers"]  # the metrics it wrote, computed once
         statuses[c] = result.status
+        if result.status.get("status") == "interrupted":
+            break  # SIGINT/SIGTERM: no further run
         if followers:
             runs[c] = result
             metrics[c] = followers[0]
@@ -102,7 +104,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
         runs, metrics, statuses = _run_all(base, overrides, out, engine, fmu_dir, archives, progress, stop_time,
                                            coupling, figures)
         zero_metrics = {}
-        if variant:
+        if variant and not any(st.get("status") == "interrupted" for st in statuses.values()):
             _, zero_metrics, zero_statuses = _run_all(
                 base, lambda c: overrides(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
                 engine, fmu_dir, archives, progress, stop_time, coupling, figures=False)

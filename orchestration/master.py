@@ -389,7 +389,7 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
     data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
-    status: dict[str, Any] = {"ok": True}
+    status: dict[str, Any] = {"ok": True, "status": "ok"}
     rows = 0
     bar = None
     log_output_level(CosimLogLevel.WARNING)

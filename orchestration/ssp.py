@@ -98,6 +98,10 @@ def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None 
     """Write ``out_file`` (.ssp): SystemStructure.ssd and the FMUs the system uses (built when stale)."""
     from fmus.build import ensure_built
 
+    fixed = [f"{c.name}.{n}" for c in system.components for n in c.inputs]
+    if fixed:  # not written into the SSD yet: refuse rather than export a different system
+        raise ValueError(f"{system.source}: constant inputs ({', '.join(fixed)}) cannot be exported to SSP yet; "
+                         f"connect them instead")
     out = Path(out_file)
     out.parent.mkdir(parents=True, exist_ok=True)
     paths = ensure_built(fmu_dir)
