@@ -52,11 +52,6 @@ def sampled(result, column: str) -> np.ndarray:
     return np.concatenate([v[1:], v[-1:]])
 
 
-def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:
-    get = (lambda c: sampled(result, c)) if shift else (lambda c: result[c])
-    return np.column_stack([get(f"{instance}.{prefix}{sep}{i}") for i in WHEELS])
-
-
 def formation_offset(result, mpc: str) -> tuple[float, float]:
     """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc`` (its parameters or the default)."""
     given, default = result.parameters.get(mpc, {}), MPCParams().offset

@@ -8,7 +8,12 @@ import numpy as np
 
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
-from orchestration.results import SETTLING_TIME, formation_error, sampled, wheel_matrix
+from orchestration.results import SETTLING_TIME, WHEELS, formation_error, sampled
+
+
+def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:
+    get = (lambda c: sampled(result, c)) if shift else (lambda c: result[c])
+    return np.column_stack([get(f"{instance}.{prefix}{sep}{i}") for i in WHEELS])
 
 
 def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
