@@ -52,7 +52,8 @@ def _run(args) -> int:
         with outdir.claim(out), interrupt.stop_on_signals():
             result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args),
                          csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
-            metrics = write_run(result, out, extra={"output_interval_s": every * system.step})
+            metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
+                                figures=not args.no_figures)
     except outdir.FolderInUse as exc:
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2
@@ -64,7 +65,8 @@ def _run(args) -> int:
           f"{s['steps_done']}/{s['steps_planned']} steps in {result.wall_time:.2f} s, status {s['status']}")
     for line in summary_lines(metrics):
         print(line)
-    print(f"wrote {out} ({', '.join(n + '/' if n == 'figures' else n for n in RUN_FILES)})")
+    files = [n + "/" if n == "figures" else n for n in RUN_FILES if n != "figures" or not args.no_figures]
+    print(f"wrote {out} ({', '.join(files)})")
     if s["status"] == "interrupted":
         print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
         return interrupt.exit_code(signal.Signals[s["signal"]])
@@ -268,6 +270,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-interval", type=float, default=None, metavar="T",
                    help="record results.csv every T s, a multiple of the base step h (default: every step; the "
                         "metrics always use every step)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/ (default: draw them)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("compare", help="ESO-ASMC, RATSMC and SMC on one scenario: Tables 2-3 beside the paper's, "

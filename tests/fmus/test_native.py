@@ -178,8 +178,8 @@ def memcheck(c_host, archives, fmu_paths, valgrind, tmp_path_factory):
     for name in FMU_NAMES:
         host += _spec(archives[name])[0]
     fmu_dir = next(iter(fmu_paths.values())).parent
-    run = [sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "0.1", "--out",
-           str(tmp / "run"), "--fmu-dir", str(fmu_dir)]
+    run = [sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "0.1", "--no-figures",
+           "--out", str(tmp / "run"), "--fmu-dir", str(fmu_dir), "--quiet"]
     procs = {}
     for key, cmd, env in (("c_host", host, host_env()), ("fmu_engine", run, dict(os.environ))):
         env = {**env, "PYTHONMALLOC": "malloc"}  # memcheck sees every Python object as a heap block
