@@ -236,11 +236,15 @@ def _fmu_dir_option(p) -> None:
 def _run_options(p, engines) -> None:
     from mwmr_blocks.qp import BACKENDS
 
+    from .system import COUPLINGS
+
     p.add_argument("--engine", choices=engines, default="fmpy",
                    help="fmpy: the FMUs through FMPy (default); direct: the blocks in-process, no FMU"
-                        + ("; libcosim: OSP libcosim on the exported SSP (Jacobi)" if "libcosim" in engines else ""))
-    p.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None,
-                   help="coupling of the components (default: the scenario's; gauss-seidel for the built-ins)")
+                        + ("; libcosim: OSP libcosim on the exported SSP (Jacobi); ecos: ecos on the exported SSP "
+                           "(Jacobi, early publication)" if "libcosim" in engines else ""))
+    p.add_argument("--coupling", choices=COUPLINGS, default=None,
+                   help="coupling of the components (default: the scenario's; gauss-seidel for the built-ins); "
+                        "jacobi matches OSP libcosim, jacobi-early ecos (see README)")
     p.add_argument("--qp", choices=tuple(BACKENDS), default=None,
                    help="QP back end of every MPC (default: the scenario's; osqp for the built-ins)")
     p.add_argument("--stop-time", type=float, default=None, metavar="T",
@@ -263,7 +267,7 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="one co-simulation: summary table, results.csv, run.json, metrics.json, figures/",
                        description=_scenario_help("one co-simulation of a built-in scenario or a system file (TOML)"))
     p.add_argument("scenario", metavar="SCENARIO_OR_FILE", help="a built-in scenario name or a system file (TOML)")
-    _run_options(p, ("fmpy", "direct", "libcosim"))
+    _run_options(p, ("fmpy", "direct", "libcosim", "ecos"))
     p.add_argument("--controller", choices=tuple(LAWS), default=None,
                    help="wheel controller of every follower (default: the scenario's; eso-asmc for the built-ins)")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: out/<scenario name>)")

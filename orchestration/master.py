@@ -34,7 +34,7 @@ from .record import Record, WriterError
 from .results import MetricsAccumulator
 from .system import COUPLINGS, System, SystemError_, interface, validate
 
-ENGINES = ("fmpy", "direct", "libcosim")
+ENGINES = ("fmpy", "direct", "libcosim", "ecos")
 #: libcosim counts time in integer nanoseconds.
 NS = 1_000_000_000
 #: Samples requested from libcosim's time-series observer when reading the initial outputs.
@@ -253,6 +253,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     validate(system)
     if engine == "libcosim":
         return run_libcosim(system, fmu_dir, progress)
+    if engine == "ecos":
+        return run_ecos(system, fmu_dir, progress)
     start = _time.perf_counter()
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
@@ -306,8 +308,10 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
             values[offsets[i]:offsets[i + 1]] = rt.initialize(t0)
         record.append(t0, values)
         monitor.start(t0, values)
-        jacobi = system.coupling == "jacobi"
-        # Jacobi: outputs of a step from t to t + r h are published at t + r h (pending until then)
+        jacobi = system.coupling in ("jacobi", "jacobi-early")
+        # Jacobi: outputs of a step from t to t + r h are published at t + r h (pending until then, as OSP
+        # libcosim does); jacobi-early: at t + h, after the base step in which they were computed (as ecos does)
+        early = system.coupling == "jacobi-early"
         pending: list = [None] * len(runtimes)
         bar = Progress(n_steps, system.name, "step", progress)
         for k in range(n_steps):
@@ -328,7 +332,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                     values[offsets[i]:offsets[i + 1]] = out
             if jacobi:
                 for i in range(len(runtimes)):
-                    if pending[i] is not None and (k + 1) % ratios[i] == 0:
+                    if pending[i] is not None and (early or (k + 1) % ratios[i] == 0):
                         values[offsets[i]:offsets[i + 1]] = pending[i]
                         pending[i] = None
             t_next = t0 + (k + 1) * h
@@ -454,6 +458,72 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
     status.setdefault("steps_done", max(rows - 1, 0))
     status.setdefault("steps_planned", n_steps)
     return RunResult(system, "libcosim", columns, data[:rows], status, _time.perf_counter() - start,
+                     {c.name: dict(c.parameters) for c in system.components})
+
+
+def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool | None = None,
+             workdir: Path | None = None) -> RunResult:
+    """Run ``system`` in ecos (ecospy): export it as SSP, load the archive with the base step, apply the inline
+    parameter sets (:data:`orchestration.ssp.PARAMETER_SET`) and read every output after every base step.
+    ecos couples Jacobi-style and makes a decimated component's outputs visible after the next base step, so
+    the result's system records ``jacobi-early``, the coupling of our own loop that equals it."""
+    import dataclasses
+    import tempfile
+
+    from .ssp import PARAMETER_SET, export_ssp
+    from .system import interface
+
+    try:
+        from ecospy import EcosSimulation
+    except (ImportError, OSError) as exc:  # ecospy missing, or its native library's libtbb12
+        raise ValueError(f"--engine ecos needs ecospy and Debian's libtbb12 (pip install ecospy; apt-get install "
+                         f"libtbb12): {exc}") from None
+    start = _time.perf_counter()
+    system = dataclasses.replace(system, coupling="jacobi-early")
+    order = system.step_order()
+    outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
+    columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    idents = [f"{c.name}::{o}" for c in order for o in outputs[c.name]]
+    t0, h = system.start_time, system.step
+    n_steps = int(round((system.stop_time - t0) / h))
+    data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
+    status: dict[str, Any] = {"ok": True, "status": "ok"}
+    rows = 0
+    bar = None
+    sim = None
+    with tempfile.TemporaryDirectory(prefix="mwmr_ecos_", dir=workdir) as tmp:
+        try:
+            ssp = export_ssp(system, Path(tmp) / f"{system.name}.ssp", fmu_dir)
+            sim = EcosSimulation(step_size=h, ssp_path=str(ssp))
+            sim.init(start_time=t0, parameter_set=PARAMETER_SET)
+
+            def record(row: int, t: float) -> None:
+                data[row, 0] = t
+                data[row, 1:] = [sim.get_real(i) for i in idents]
+
+            record(0, t0)
+            rows = 1
+            bar = Progress(n_steps, system.name, "step", progress)
+            for k in range(n_steps):
+                signum = interrupt.pending()
+                if signum is not None:
+                    raise Interrupted(signum, t0 + k * h)
+                sim.step(1)
+                record(k + 1, t0 + (k + 1) * h)  # computed, not ecos's accumulated time
+                rows = k + 2
+                if k % 100 == 0:
+                    bar.update(min(100, n_steps - k))
+        except Exception as exc:
+            status = failure_status(exc)
+        finally:
+            if bar is not None:
+                bar.close()
+            if sim is not None:
+                sim.terminate()
+                sim.free()
+    status.setdefault("steps_done", max(rows - 1, 0))
+    status.setdefault("steps_planned", n_steps)
+    return RunResult(system, "ecos", columns, data[:rows], status, _time.perf_counter() - start,
                      {c.name: dict(c.parameters) for c in system.components})
 
 

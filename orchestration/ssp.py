@@ -28,6 +28,11 @@ for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP)):
     ET.register_namespace(prefix, uri)
 
 
+
+#: The name of every component's inline parameter set (the OSP convention): ecos applies one named set, at
+#: ``init(parameter_set=...)``, to every component that holds a set of that name; libcosim applies them all.
+PARAMETER_SET = "initialValues"
+
 def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
@@ -65,7 +70,7 @@ def system_structure(system: System) -> str:
         if c.parameters:
             bindings = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
             values = ET.SubElement(ET.SubElement(bindings, _q(SSD, "ParameterBinding")), _q(SSD, "ParameterValues"))
-            pset = ET.SubElement(values, _q(SSV, "ParameterSet"), {"version": "1.0", "name": f"{c.name}-parameters"})
+            pset = ET.SubElement(values, _q(SSV, "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
             params = ET.SubElement(pset, _q(SSV, "Parameters"))
             for name, value in c.parameters.items():
                 tag, text = _value(vars_[name]["kind"], value)

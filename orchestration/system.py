@@ -13,7 +13,7 @@ Loadable from a TOML file (``connections`` is a top-level key, so it comes befor
     start_time = 0.0
     stop_time = 80.0
     step = 0.01                 # base communication step h (every component step is a multiple of it)
-    coupling = "gauss-seidel"   # or "jacobi"
+    coupling = "gauss-seidel"   # or "jacobi", "jacobi-early"
     # order = ["mpc1", "ctrl1", "plant1", "leader"]   # optional Gauss-Seidel order
 
     [[components]]
@@ -48,7 +48,7 @@ from typing import Any
 
 from .divergence import Bounds
 
-COUPLINGS = ("gauss-seidel", "jacobi")
+COUPLINGS = ("gauss-seidel", "jacobi", "jacobi-early")
 #: Default Gauss-Seidel order by FMU: samplers first, then the continuous parts.
 DEFAULT_ORDER = ("FormationMPC", "WheelController", "MecanumPlant", "MecanumLeader")
 #: Tolerance of "a component step is a whole multiple of the base step".
