@@ -11,7 +11,11 @@ from mwmr_blocks.qp import STATUS_FAILED
 class FormationMPC(BlockSlave):
     DESCRIPTION = ("Formation MPC of Wang et al. 2021 for one follower (the stacked problem (17) is separable): "
                    "linear model (16)-(18), increments, bounds (20), QP (24) by osqp, the delayed projection "
-                   "network (25)-(28) or cvxpy; call it every Ts")
+                   "network (25)-(28) or cvxpy. Communication step: a fixed h with Ts / h a whole number (h = Ts, "
+                   "or h = Ts / r in a host that steps every FMU at one rate: it samples every Ts and holds its "
+                   "outputs in between); any other step is refused (fmi2Discard, with a message)")
+    #: the step must stay one divisor of Ts for the whole run (the sample count is kept in the state)
+    VARIABLE_STEP = False
     GROUPS = (Group("mpc", MPCParams), Group("robot", RobotParams))
     BLOCK = FormationMPCBlock
     STEP_SIZE = 0.1

@@ -119,6 +119,8 @@ class BlockSlave(Fmi2Slave):
     BLOCK: type[Block] = Block
     DESCRIPTION = ""
     STEP_SIZE = 0.01
+    #: modelDescription's canHandleVariableCommunicationStepSize
+    VARIABLE_STEP = True
     STOP_TIME = 80.0
 
     author = "mwmr-fmi developers"

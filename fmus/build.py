@@ -100,6 +100,7 @@ def complete_model_description(xml_text: bytes | str, cls) -> str:
                 used.append(unit)
         if sv.get("causality") == "output":
             output_indices.append(index)
+    root.set("variableNamingConvention", "flat")  # every name is a flat identifier (check_name)
     for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
         root.remove(old)
     unit_defs = ET.Element("UnitDefinitions")
@@ -239,7 +240,8 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         req = stage / "requirements.txt"
         req.write_text("\n".join(REQUIREMENTS) + "\n")
         fmu = Path(FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[root, req],
-                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True))
+                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                                        canHandleVariableCommunicationStepSize=cls.VARIABLE_STEP))
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
             xml = z.read("modelDescription.xml")

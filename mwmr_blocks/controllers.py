@@ -11,6 +11,8 @@ forward Euler step of ``dt``.  The outputs returned are those computed at t.
 
 from __future__ import annotations
 
+import math
+
 from typing import Mapping
 
 import numpy as np
@@ -161,6 +163,8 @@ class RATSMC(ControlLaw):
 
 
 LAWS = {"eso-asmc": ESOASMC, "smc": SMC, "ratsmc": RATSMC}
+#: Relative tolerance when a communication step is cut into sub-steps (dt = max_substep is one sub-step).
+SUBSTEP_RTOL = 1e-9
 
 
 class WheelController(Block):
@@ -193,6 +197,12 @@ class WheelController(Block):
         tau = self.M @ a + self.H @ w
         held = np.concatenate((tau, f_hat, s, e1, e2))  # in the order of self.outputs
         out = dict(zip(self.outputs, held.tolist()))
+        # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
+        n = max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
+        h = dt / n
+        law_state = state
+        for _ in range(n):
+            law_state = self.law.advance(law_state, e1, s, w, tau, h)
         new = {"e2": e2 + dt * e1, "held": held}
-        new.update(self.law.advance(state, e1, s, w, tau, dt))
+        new.update(law_state)
         return new, out

@@ -65,7 +65,9 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
 class FormationMPC(Block):
     """One follower's MPC, sampled every ``Ts``.
 
-    At each call (time t, ``dt`` must equal ``Ts``) it measures ``x = [lx, ly, theta_e]`` by (14), solves
+    It samples at its first call and every ``Ts`` after (``dt`` must divide ``Ts``; between two samples a call
+    holds the outputs, so a host that steps every component at one rate ``h = Ts / r`` runs it unchanged: state
+    ``countdown``).  At a sample (time t) it measures ``x = [lx, ly, theta_e]`` by (14), solves
     the QP (24) with the model (16)-(18) of the leader's body velocity, applies the first increment
     ``u(k) = u(k-1) + du(k)`` and holds, until the next call, the desired wheel speeds
     ``w_d = J+ (v_l + u)`` and ``w_d_dot = (w_d(k) - w_d(k-1)) / Ts`` (adopted; ``zero`` optional).
@@ -78,7 +80,7 @@ class FormationMPC(Block):
     inputs = LEADER_POSE + LEADER_VELOCITY + FOLLOWER_POSE
     outputs = W_D + W_D_DOT + U + DU + FORMATION + QP_INFO
 
-    #: Relative tolerance on ``dt == Ts``.
+    #: Relative tolerance on ``Ts / dt`` being a whole number.
     DT_RTOL = 1e-9
 
     def __init__(self, params: MPCParams | None = None, robot: RobotParams | None = None,
@@ -92,6 +94,7 @@ class FormationMPC(Block):
     def initial_state(self) -> State:
         return {
             "u_prev": np.zeros(3),
+            "countdown": np.array(0.0),
             "w_d_prev": np.zeros(4),
             "has_prev": np.array(0.0),
             "primal": np.zeros(0),
@@ -105,8 +108,14 @@ class FormationMPC(Block):
     def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
         self._check_step(inputs, dt)
         Ts = self.params.Ts
-        if not math.isclose(dt, Ts, rel_tol=self.DT_RTOL):
-            raise ValueError(f"step size dt = {dt!r} is invalid: the MPC must be called every Ts = {Ts!r} s")
+        ratio = Ts / dt
+        r = round(ratio)
+        if r < 1 or not math.isclose(ratio, r, rel_tol=self.DT_RTOL):
+            raise ValueError(f"step size dt = {dt!r} is invalid: it must divide the sampling period Ts = {Ts!r} s "
+                             f"(Ts / dt a whole number)")
+        if state["countdown"] > 0:  # between two samples: hold
+            held = {**state, "countdown": np.array(float(state["countdown"]) - 1.0)}
+            return held, dict(zip(self.outputs, state["held"].tolist()))
         v_l = vector(inputs, LEADER_VELOCITY)
         x = relative_state(vector(inputs, LEADER_POSE), vector(inputs, FOLLOWER_POSE))
         problem = build_problem(self.params, x, state["u_prev"], v_l)
@@ -129,6 +138,7 @@ class FormationMPC(Block):
         primal = result.primal if result.ok else np.zeros(0)
         dual = result.dual if result.ok else np.zeros(0)
         new = {
+            "countdown": np.array(float(r - 1)),
             "u_prev": u,
             "w_d_prev": w_d,
             "has_prev": np.array(1.0),

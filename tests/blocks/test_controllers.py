@@ -64,3 +64,26 @@ def test_laws_differ_only_in_the_acceleration_command():
     _, out = ctrl.step(0.0, ctrl.initial_state(), inputs, H)
     expected = ctrl.M @ (0.1 * np.arange(1, 5)) + ctrl.H @ w
     np.testing.assert_allclose([out[k] for k in TAU], expected, atol=1e-12)
+
+
+def test_controller_sub_steps_the_observer_no_longer_than_max_substep():
+    """A communication step of 0.16 s (the FMU Compliance Checker's default) is integrated in sub-steps of at
+    most max_substep: the ESO stays bounded, while one forward-Euler step of 0.16 s is unstable for (33)."""
+    import numpy as np
+
+    from mwmr_blocks import WheelController
+    from mwmr_blocks.params import ControllerParams
+
+    inputs = {**{f"w_d{i}": 1.0 for i in range(1, 5)}, **{f"w_d_dot{i}": 0.0 for i in range(1, 5)},
+              **{f"w{i}": 1.0 + 0.1 * i for i in range(1, 5)}}
+    ctrl = WheelController()
+    state = ctrl.initial_state()
+    for k in range(500):  # 80 s
+        state, out = ctrl.step(0.16 * k, state, inputs, 0.16)
+    assert np.all(np.isfinite(state["w_hat"])) and np.abs(state["w_hat"]).max() < 10.0
+    # (a step equal to max_substep is one sub-step: tests/test_golden.py holds the paper scenario's numbers)
+    coarse = WheelController(ControllerParams(max_substep=1.0))
+    sc = coarse.initial_state()
+    for k in range(500):
+        sc, _ = coarse.step(0.16 * k, sc, inputs, 0.16)
+    assert not np.all(np.abs(sc["w_hat"]) < 10.0)  # without sub-steps it diverges

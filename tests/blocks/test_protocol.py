@@ -73,10 +73,27 @@ def test_non_finite_input_named(name, make, dt):
         block.step(0.0, block.initial_state(), inputs, dt)
 
 
-def test_mpc_rejects_wrong_period():
+def test_mpc_rejects_steps_that_do_not_divide_ts():
     mpc = FormationMPC()
-    with pytest.raises(ValueError, match="dt = 0.01"):
-        mpc.step(0.0, mpc.initial_state(), {n: 0.0 for n in mpc.inputs}, 0.01)
+    for dt in (0.03, 0.2):
+        with pytest.raises(ValueError, match=f"dt = {dt}.*must divide the sampling period"):
+            mpc.step(0.0, mpc.initial_state(), {n: 0.0 for n in mpc.inputs}, dt)
+
+
+def test_mpc_at_a_divisor_of_ts_samples_every_ts_and_holds_between():
+    """h = Ts / 10 (a single-rate host): the outputs equal those of calls every Ts, held in between."""
+    inputs = dict(x_l=0.0, y_l=0.0, theta_l=0.0, vx_l=0.04375, vy_l=0.03125, omega_l=0.0,
+                  x_f=-0.2, y_f=0.0, theta_f=0.0)
+    slow, fast = FormationMPC(), FormationMPC()
+    s_slow, s_fast = slow.initial_state(), fast.initial_state()
+    for k in range(3):  # three periods; the follower moves between samples
+        step_inputs = {**inputs, "x_f": -0.2 + 0.01 * k}
+        s_slow, o_slow = slow.step(0.1 * k, s_slow, step_inputs, 0.1)
+        for j in range(10):
+            moving = {**step_inputs, "y_f": 0.001 * j}  # ignored between samples
+            s_fast, o_fast = fast.step(0.1 * k + 0.01 * j, s_fast, moving if j else step_inputs, 0.01)
+            ref = {n: v for n, v in o_slow.items() if n != "qp_solve_time"}
+            assert {n: o_fast[n] for n in ref} == ref, (k, j)
 
 
 def test_mpc_first_step_of_paper_scenario():
