@@ -2,7 +2,7 @@
 
 from pythonfmu.enums import Fmi2Status
 
-from fmus.adapter import BlockSlave, Group
+from fmus.adapter import KINEMATIC_ROBOT, BlockSlave, Group
 from mwmr_blocks.mpc import FormationMPC as FormationMPCBlock
 from mwmr_blocks.params import MPCParams, RobotParams
 from mwmr_blocks.qp import STATUS_FAILED
@@ -16,7 +16,7 @@ class FormationMPC(BlockSlave):
                    "outputs in between); any other step is refused (fmi2Discard, with a message)")
     #: the step must stay one divisor of Ts for the whole run (the sample count is kept in the state)
     VARIABLE_STEP = False
-    GROUPS = (Group("mpc", MPCParams), Group("robot", RobotParams))
+    GROUPS = (Group("mpc", MPCParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT))
     BLOCK = FormationMPCBlock
     STEP_SIZE = 0.1
 

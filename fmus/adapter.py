@@ -60,6 +60,12 @@ class Group:
     key: str
     cls: type
     prefix: str = ""
+    #: the fields the FMU uses (None: all); the others keep their defaults and are not FMU parameters
+    only: tuple[str, ...] | None = None
+
+
+#: The robot parameters the kinematics (1)-(2) use: the FMUs that need no dynamics expose only these.
+KINEMATIC_ROBOT = ("R", "L", "l")
 
 
 def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
@@ -68,8 +74,8 @@ def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
     for g in groups:
         for f in dataclasses.fields(g.cls):
             meta = f.metadata
-            if not meta:
-                continue  # nested parameter sets are groups of their own
+            if not meta or (g.only is not None and f.name not in g.only):
+                continue  # nested parameter sets are groups of their own; unused fields are no parameter
             default = f.default
             doc = f"{meta['doc']} [{meta['symbol'] or f.name}, {meta['eq']}]" if meta["eq"] else meta["doc"]
             kind = "string" if meta["choices"] else "integer" if meta["integer"] else "real"

@@ -301,3 +301,19 @@ def test_fmu_runs_its_own_embedded_code(drive, monkeypatch):
     assert math.isfinite(d.get(["w1"])["w1"])
     slave = sys.modules["MecanumPlant"].MecanumPlant  # the class pythonfmu instantiated
     assert slave.__module__ == f"{private_package('MecanumPlant', source_hash())}.fmus.MecanumPlant"
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_model_description_is_honest(fmu, fmu_paths):
+    """Flat names, only parameters the FMU uses, the step-size capability it really has."""
+    with zipfile.ZipFile(fmu_paths[fmu]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    assert root.get("variableNamingConvention") == "flat"
+    names = {sv.get("name") for sv in root.find("ModelVariables").findall("ScalarVariable")}
+    dynamics = {"m", "Iz", "Iw", "lam", "tau_max"}
+    if fmu in ("MecanumLeader", "FormationMPC"):
+        assert not names & dynamics and {"R", "L", "l"} <= names
+    else:
+        assert dynamics <= names
+    variable = root.find("CoSimulation").get("canHandleVariableCommunicationStepSize")
+    assert variable == ("false" if fmu == "FormationMPC" else "true")
