@@ -33,7 +33,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from mwmr_blocks.block import Block, state_from_json, state_to_json
 from mwmr_blocks.params import ParameterError, Params
 
-from .variables import SIGNALS, check_name, check_unit, element_units
+from .variables import INTEGER_SIGNALS, SIGNALS, check_name, check_unit, element_units
 
 #: Version of the saved FMU state layout.
 STATE_VERSION = 1
@@ -152,9 +152,11 @@ class BlockSlave(Fmi2Slave):
         sources = {"parameter": 0, "input": 1, "output": 2}
         self._real_src = {vr: (sources[v.causality.name], v.name) for vr, v in self.vars.items() if isinstance(v, Real)}
         self._real_dst = {vr: src for vr, src in self._real_src.items() if src[0] < 2}
-        # the value references of all inputs and of all outputs, in order: the master's batched calls
+        # the value references of all inputs and of all Real outputs, in order: the master's batched calls
         self._input_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.input]
-        self._output_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.output]
+        self._output_vrs = [vr for vr, v in self.vars.items()
+                            if v.causality == Fmi2Causality.output and isinstance(v, Real)]
+        self._real_outputs = [n for n in self.BLOCK.outputs if n not in INTEGER_SIGNALS]
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
@@ -184,6 +186,11 @@ class BlockSlave(Fmi2Slave):
         for name in self.BLOCK.outputs:
             check_name(name)
             check_unit(SIGNALS[name][0])
+            if name in INTEGER_SIGNALS:
+                self.register_variable(Integer(name, causality=Fmi2Causality.output,
+                                               variability=Fmi2Variability.discrete, initial=Fmi2Initial.calculated,
+                                               description=SIGNALS[name][1], getter=(lambda n=name: int(self._out[n]))))
+                continue
             self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
                                         initial=Fmi2Initial.calculated, description=SIGNALS[name][1],
                                         getter=(lambda n=name: self._out[n])))
@@ -191,7 +198,7 @@ class BlockSlave(Fmi2Slave):
     def units(self) -> dict[str, str]:
         """Unit of every Real variable (used by the build to complete modelDescription.xml)."""
         out = {p.name: p.unit for p in self._params.values() if p.kind == "real"}
-        out.update({n: SIGNALS[n][0] for n in (*self.BLOCK.inputs, *self.BLOCK.outputs)})
+        out.update({n: SIGNALS[n][0] for n in (*self.BLOCK.inputs, *self.BLOCK.outputs) if n not in INTEGER_SIGNALS})
         return out
 
     def _set_param(self, name: str, value: Any) -> None:
@@ -331,8 +338,9 @@ class BlockSlave(Fmi2Slave):
     def get_real(self, vrs):
         if self._in_init:
             self._preview_initial_outputs()
-        if vrs == self._output_vrs:  # all outputs: the block returns them in this order
-            return list(self._out.values())
+        if vrs == self._output_vrs:  # all Real outputs, in the block's order
+            out = self._out
+            return [out[n] for n in self._real_outputs]
         try:
             dicts = (self._values, self._in, self._out)
             return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]

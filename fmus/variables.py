@@ -74,6 +74,10 @@ SIGNALS: dict[str, tuple[str, str]] = {
 }
 
 
+#: Outputs that are FMI Integer variables (variability discrete): counts and codes, not measurements.
+INTEGER_SIGNALS = ("qp_status", "qp_iterations")
+
+
 def element_units(unit: str, count: int) -> list[str]:
     """Units of the elements of a vector parameter: ``"m/s, m/s, rad/s"`` -> three units."""
     parts = [p.strip() for p in unit.split(",")] if unit else []

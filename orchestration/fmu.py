@@ -218,14 +218,23 @@ class FMUComponent:
                 pass
 
     # -- the hot path -------------------------------------------------------------------------------
-    def bind_step(self, in_vrs: Sequence[int], out_vrs: Sequence[int]) -> None:
+    def get_integer(self, vrs: Sequence[int]) -> list[int]:
+        return self._call("fmi2GetInteger", self.slave.getInteger, vrs) if vrs else []
+
+    def bind_step(self, in_vrs: Sequence[int], out_vrs: Sequence[int], int_vrs: Sequence[int] = ()) -> None:
         """Prepare :meth:`step`: fixed value-reference and value buffers, and FMPy's ctypes functions of
         this FMU (the ones ``FMU2Slave`` calls, with their argument types) called without FMPy's
-        per-call wrapper.  Statuses are checked exactly as in :meth:`_call`."""
-        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        per-call wrapper.  Statuses are checked exactly as in :meth:`_call`.  ``int_vrs``: Integer outputs,
+        read after the Real ones."""
+        from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
 
         dll = self.slave.dll
         self._f_set, self._f_get, self._f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        self._f_get_int = dll.fmi2GetInteger
+        self._n_int = len(int_vrs)
+        self._int_vr = (fmi2ValueReference * max(self._n_int, 1))(*int_vrs)
+        self._int_val = (fmi2Integer * max(self._n_int, 1))()
+        self._int_np = np.ctypeslib.as_array(self._int_val)[: self._n_int]
         self._n_in, self._n_out = len(in_vrs), len(out_vrs)
         self._in_vr = (fmi2ValueReference * self._n_in)(*in_vrs)
         self._in_val = (fmi2Real * max(self._n_in, 1))()
@@ -249,6 +258,9 @@ class FMUComponent:
             self._status("fmi2SetReal", self._f_set(c, self._in_vr, self._n_in, self._in_val), seen)
         self._status("fmi2DoStep", self._f_step(c, t, h, 1), seen)
         self._status("fmi2GetReal", self._f_get(c, self._out_vr, self._n_out, self._out_val), seen)
+        if self._n_int:
+            self._status("fmi2GetInteger", self._f_get_int(c, self._int_vr, self._n_int, self._int_val), seen)
+            return np.concatenate((self._out_np, self._int_np))
         return self._out_np.copy()
 
     # -- state ----------------------------------------------------------------------------------------

@@ -125,7 +125,13 @@ class FMPyRuntime:
         self.inputs = [v.name for v in archive.md.modelVariables if v.causality == "input"]
         self.outputs = [v.name for v in archive.md.modelVariables if v.causality == "output"]
         self.in_vrs = [md_vars[n].valueReference for n in self.inputs]
-        self.out_vrs = [md_vars[n].valueReference for n in self.outputs]
+        # Real outputs are read first, Integer ones after; `order` puts them back in the outputs' order
+        reals = [n for n in self.outputs if md_vars[n].type == "Real"]
+        ints = [n for n in self.outputs if md_vars[n].type == "Integer"]
+        self.out_vrs = [md_vars[n].valueReference for n in reals]
+        self.int_vrs = [md_vars[n].valueReference for n in ints]
+        read = reals + ints
+        self.order = np.array([read.index(n) for n in self.outputs], dtype=int)
         self.parameters = dict(component.parameters)
         self.initialized = False
 
@@ -147,11 +153,13 @@ class FMPyRuntime:
         self._guard("fmi2SetReal/Integer/String", self.c.set_parameters, self.parameters)
         self._guard("fmi2ExitInitializationMode", self.c.exit_initialization)
         self.initialized = True
-        self.c.bind_step(self.in_vrs, self.out_vrs)
-        return np.array(self._guard("fmi2GetReal", self.c.get_real, self.out_vrs))
+        self.c.bind_step(self.in_vrs, self.out_vrs, self.int_vrs)
+        values = [*self._guard("fmi2GetReal", self.c.get_real, self.out_vrs),
+                  *self._guard("fmi2GetInteger", self.c.get_integer, self.int_vrs)]
+        return np.array(values, dtype=float)[self.order]
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
-        return self._guard("fmi2DoStep", self.c.step, t, h, inputs)
+        return self._guard("fmi2DoStep", self.c.step, t, h, inputs)[self.order]
 
     def close(self) -> None:
         try:
@@ -405,28 +413,30 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
             initial = CosimObserver.create_time_series()
             execution.add_observer(observer)
             execution.add_observer(initial)
+            # per component and FMI type: (slave index, type, value references, their columns)
             reads = []
+            pending = []
+            col = 1
             for c in order:
                 index = execution.slave_index_from_instance_name(c.name)
                 refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-                reads.append((index, [refs[o] for o in outputs[c.name]]))
-                for ref in reads[-1][1]:
-                    initial.start_time_series(index, ref, CosimVariableType.REAL)
+                kinds = interface(c.fmu)
+                for kind in ("real", "integer"):
+                    names = [o for o in outputs[c.name] if kinds[o]["kind"] == kind]
+                    cols = [col + outputs[c.name].index(o) for o in names]
+                    vtype = CosimVariableType.REAL if kind == "real" else CosimVariableType.INTEGER
+                    reads.append((index, kind, [refs[o] for o in names], np.array(cols, dtype=int)))
+                    for o, cc in zip(names, cols):
+                        initial.start_time_series(index, refs[o], vtype)
+                        pending.append((index, refs[o], cc, vtype))
+                col += len(outputs[c.name])
 
             def record(row: int, t: float) -> None:
                 data[row, 0] = t
-                col = 1
-                for index, refs in reads:
-                    vals = observer.last_real_values(index, refs)
-                    data[row, col:col + len(refs)] = vals
-                    col += len(refs)
-
-            pending = []
-            col = 1
-            for index, refs in reads:
-                for ref in refs:
-                    pending.append((index, ref, col))
-                    col += 1
+                for index, kind, refs, cols in reads:
+                    if refs:
+                        last = observer.last_real_values if kind == "real" else observer.last_integer_values
+                        data[row, cols] = last(index, refs)
             bar = Progress(n_steps, system.name, "step", progress)
             for k in range(n_steps):
                 if not execution.step(1):
@@ -436,14 +446,15 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
                     # initial output (sample 0) once its slave has completed a step: copy it, stop its series
                     data[0, 0] = t0
                     for item in list(pending):
-                        index, ref, col = item
+                        index, ref, col, vtype = item
                         # (libcosimpy returns nothing when asked for fewer samples than the slave's
                         # decimation spans, so ask for a generous count)
-                        samples = initial.time_series_real_samples(index, ref, from_step=0,
-                                                                   sample_count=LIBCOSIM_SAMPLE_WINDOW)
+                        series = (initial.time_series_real_samples if vtype == CosimVariableType.REAL
+                                  else initial.time_series_integer_samples)
+                        samples = series(index, ref, from_step=0, sample_count=LIBCOSIM_SAMPLE_WINDOW)
                         if samples[1] and samples[1][0] == 0:
                             data[0, col] = samples[2][0]
-                            initial.stop_time_series(index, ref, CosimVariableType.REAL)
+                            initial.stop_time_series(index, ref, vtype)
                             pending.remove(item)
                 record(k + 1, t0 + (k + 1) * h)
                 rows = k + 2
@@ -483,6 +494,7 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
     order = system.step_order()
     outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
     columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    kinds = [interface(c.fmu)[o]["kind"] for c in order for o in outputs[c.name]]
     idents = [f"{c.name}::{o}" for c in order for o in outputs[c.name]]
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
@@ -499,7 +511,8 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
 
             def record(row: int, t: float) -> None:
                 data[row, 0] = t
-                data[row, 1:] = [sim.get_real(i) for i in idents]
+                data[row, 1:] = [sim.get_integer(i) if k == "integer" else sim.get_real(i)
+                                 for i, k in zip(idents, kinds)]
 
             record(0, t0)
             rows = 1

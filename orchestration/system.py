@@ -151,7 +151,7 @@ def interface(fmu: str) -> dict[str, dict]:
     from fmus import FMU_NAMES
     from fmus.adapter import parameter_vars
     from fmus.build import slave_class
-    from fmus.variables import SIGNALS
+    from fmus.variables import INTEGER_SIGNALS, SIGNALS
 
     if fmu not in FMU_NAMES:
         raise KeyError(fmu)
@@ -160,7 +160,7 @@ def interface(fmu: str) -> dict[str, dict]:
     for n in cls.BLOCK.inputs:
         out[n] = {"causality": "input", "kind": "real", "unit": SIGNALS[n][0]}
     for n in cls.BLOCK.outputs:
-        out[n] = {"causality": "output", "kind": "real", "unit": SIGNALS[n][0]}
+        out[n] = {"causality": "output", "kind": "integer" if n in INTEGER_SIGNALS else "real", "unit": SIGNALS[n][0]}
     return out
 
 

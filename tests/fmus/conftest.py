@@ -29,7 +29,13 @@ class Driven:
         self.c.do_step(t, h)
 
     def get(self, names):
-        return dict(zip(names, self.c.get_real(self.c.vrs(names))))
+        """Values by name, each read with its variable's FMI type (Real or Integer)."""
+        var = self.c.archive.variables
+        reals = [n for n in names if var[n].type == "Real"]
+        ints = [n for n in names if var[n].type != "Real"]
+        out = dict(zip(reals, self.c.get_real(self.c.vrs(reals))))
+        out.update(zip(ints, self.c.get_integer(self.c.vrs(ints))))
+        return {n: out[n] for n in names}
 
     def close(self):
         try:

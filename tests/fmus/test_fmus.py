@@ -317,3 +317,8 @@ def test_model_description_is_honest(fmu, fmu_paths):
         assert dynamics <= names
     variable = root.find("CoSimulation").get("canHandleVariableCommunicationStepSize")
     assert variable == ("false" if fmu == "FormationMPC" else "true")
+    for sv in root.find("ModelVariables").findall("ScalarVariable"):
+        if sv.get("name") in ("qp_status", "qp_iterations"):  # counts and codes: discrete Integers
+            assert sv.find("Integer") is not None and sv.get("variability") == "discrete", sv.get("name")
+    if fmu == "FormationMPC":
+        assert {"qp_status", "qp_iterations"} <= names
