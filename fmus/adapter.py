@@ -21,9 +21,11 @@ block from them; everything else is here, once:
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import json
 import math
+import os
 import traceback
 from typing import Any
 
@@ -37,6 +39,9 @@ from .variables import INTEGER_SIGNALS, SIGNALS, check_name, check_unit, element
 
 #: Version of the saved FMU state layout.
 STATE_VERSION = 1
+#: pythonfmu 0.7.0 hands every slave the address of its C++ logger (``PyLogger``: a vtable pointer, then
+#: ``bool debugLogging_`` at this offset), which drops every message while the host's ``loggingOn`` is false.
+LOGGER_FLAG_OFFSET = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,6 +140,7 @@ class BlockSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._logger_flag = self._find_logger_flag(kwargs.get("logger"))
         self.description = self.DESCRIPTION
         self._params = {p.name: p for p in parameter_vars(self.GROUPS)}
         self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
@@ -157,6 +163,31 @@ class BlockSlave(Fmi2Slave):
         self._output_vrs = [vr for vr, v in self.vars.items()
                             if v.causality == Fmi2Causality.output and isinstance(v, Real)]
         self._real_outputs = [n for n in self.BLOCK.outputs if n not in INTEGER_SIGNALS]
+
+    # -- errors reach the host ----------------------------------------------------------------------
+    def _find_logger_flag(self, address):
+        """The ``debugLogging_`` flag of pythonfmu's C++ logger of this instance, when the FMU ships the native
+        library this project built and checked (``resources/mwmr_build.json`` names its patch), else None:
+        the object's layout is known only for that library."""
+        if not isinstance(address, int) or not address or not self.resources:
+            return None
+        try:
+            with open(os.path.join(self.resources, "mwmr_build.json")) as fh:
+                if not json.load(fh).get("native_patch"):
+                    return None
+        except (OSError, ValueError):
+            return None
+        return ctypes.c_bool.from_address(address + LOGGER_FLAG_OFFSET)
+
+    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category=None, debug=None):
+        """pythonfmu's ``log``; a warning or an error also switches the instance's logger on, so that the host
+        receives it even when it instantiated with ``loggingOn = false`` (FMI: errors must reach the host).
+        What it costs: it writes one byte of pythonfmu's C++ logger (its layout is that of the one native
+        library the build accepts), and from then on the instance reports every message, as if the host had
+        called ``fmi2SetDebugLogging(true)``; these adapters log nothing below a warning."""
+        if status.value >= Fmi2Status.warning.value and self._logger_flag is not None:
+            self._logger_flag.value = True
+        super().log(msg, status, category)
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:

@@ -196,8 +196,13 @@ if globals() is not locals():  # executed again by pythonfmu's findClass, once p
     except Exception:
         import traceback as _traceback
         _traceback.print_exc()
-else:  # the import: an error here is reported by pythonfmu
-    from {package}.fmus.{name} import {name}
+else:  # the import: pythonfmu reports an error here only to a host with logging on, so say it on stderr too
+    try:
+        from {package}.fmus.{name} import {name}
+    except ImportError as _exc:
+        _sys.stderr.write(f"FMU {name}: its Python code cannot be imported ({{_exc}}); the host's Python needs "
+                          f"the packages of resources/requirements.txt (pythonfmu deploy -f {name}.fmu)\\n")
+        raise
 _package = _sys.modules.get("{package}")
 if _package is not None:
     _resources = _os.path.realpath(_os.path.dirname(_os.path.dirname(_package.__file__)))

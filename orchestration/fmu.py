@@ -165,8 +165,9 @@ class FMUComponent:
         return [self.vr(n) for n in names]
 
     # -- lifecycle ----------------------------------------------------------------------------------
-    def instantiate(self) -> None:
-        self._call("fmi2Instantiate", lambda: self.slave.instantiate(callbacks=_shared_callbacks(), loggingOn=True))
+    def instantiate(self, logging_on: bool = True) -> None:
+        self._call("fmi2Instantiate",
+                   lambda: self.slave.instantiate(callbacks=_shared_callbacks(), loggingOn=logging_on))
         self.instantiated = True
 
     def set_parameters(self, values: dict[str, Any]) -> None:

@@ -322,3 +322,21 @@ def test_model_description_is_honest(fmu, fmu_paths):
             assert sv.find("Integer") is not None and sv.get("variability") == "discrete", sv.get("name")
     if fmu == "FormationMPC":
         assert {"qp_status", "qp_iterations"} <= names
+
+
+def test_errors_reach_a_host_that_switched_logging_off(archives):
+    """FMPy's `fmpy simulate` instantiates with loggingOn = false: a refused call still says why."""
+    from orchestration.fmu import FMUComponent
+
+    c = FMUComponent(archives["FormationMPC"], "quiet-host")
+    c.instantiate(logging_on=False)
+    try:
+        c.setup(0.0)
+        c.enter_initialization()
+        c.exit_initialization()
+        with pytest.raises(ComponentError) as err:
+            c.do_step(0.0, 0.03)  # does not divide Ts: refused
+        assert err.value.status == "DISCARD"
+        assert any("must divide the sampling period" in m and "[ERROR]" in m for m in c.messages), c.messages
+    finally:
+        c.free()

@@ -212,3 +212,18 @@ def test_instantiation_cycles_leak_neither_memory_nor_sys_path(fmu_paths, name):
     k, rss = np.array([s for s in res["samples"] if s[0] >= LEAK_WARMUP], dtype=float).T
     slope = np.polyfit(k, rss, 1)[0]  # bytes per cycle, least squares over the samples after the warm-up
     assert slope < LEAK_BOUND, f"{name}: RSS grows {slope:.0f} B per cycle"
+
+
+def test_a_missing_requirement_is_reported_at_instantiation(c_host, archives, tmp_path):
+    """A C host whose Python cannot import numpy: fmi2Instantiate fails and the FMU says why on stderr (pythonfmu
+    would tell only a host with logging on)."""
+    fake = tmp_path / "site" / "numpy"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('numpy is not installed here (test)')\n")
+    env = host_env()
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path / "site"), env["PYTHONPATH"]])
+    args = [str(c_host), "1", *_spec(archives["MecanumPlant"])[0]]
+    proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 1 and "fmi2Instantiate returned NULL" in proc.stderr
+    assert "FMU MecanumPlant: its Python code cannot be imported (numpy is not installed here (test))" in proc.stderr
+    assert "requirements.txt" in proc.stderr
