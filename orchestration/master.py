@@ -245,14 +245,16 @@ def _available_memory() -> int:
 
 def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None, progress: bool | None = None,
         archives: dict | None = None, csv_path: Path | None = None, output_every: int = 1,
-        keep_every: int | None = None) -> RunResult:
+        keep_every: int | None = None, zero_initial_inputs: bool = False) -> RunResult:
     """Run ``system`` with ``engine``; never raises for a component failure, a divergence or an interruption
     (see ``RunResult.status``).  The system is validated first (parameter ranges, unconnected inputs): an
     invalid one raises ``SystemError_`` before any FMU is instantiated.
 
     ``csv_path``: stream ``results.csv`` there while running (every ``output_every``-th communication point
     and the last).  ``keep_every``: keep every so many rows in memory (default ``output_every``; the metrics
-    always see every communication point).  Interruption: inside :func:`orchestration.interrupt.stop_on_signals`
+    always see every communication point).  ``zero_initial_inputs``: the first step sees every connected
+    input at 0 instead of the initial outputs (what hosts that skip the initial exchange do, FMPy's
+    ``simulate_ssp`` among them).  Interruption: inside :func:`orchestration.interrupt.stop_on_signals`
     a SIGINT or SIGTERM ends the run at the next communication point with status ``interrupted``."""
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
@@ -332,7 +334,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                 if k % ratios[i]:
                     continue
                 dst_pos, src_pos = wiring[i]
-                inputs[i][dst_pos] = source[src_pos]
+                if k or not zero_initial_inputs:
+                    inputs[i][dst_pos] = source[src_pos]
                 out = rt.step(t, ratios[i] * h, inputs[i])
                 if jacobi:
                     pending[i] = out
