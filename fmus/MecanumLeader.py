@@ -7,7 +7,8 @@ from mwmr_blocks.params import LeaderParams, RobotParams
 
 class MecanumLeader(BlockSlave):
     DESCRIPTION = ("Leader robot of Wang et al. 2021: wheel speeds (47) or a body-velocity profile; "
-                   "outputs pose, body velocity and wheel speeds")
+                   "outputs pose, body velocity and wheel speeds. Any communication step: the pose (4) is "
+                   "integrated by method (euler / rk4) in substeps equal sub-steps")
     GROUPS = (Group("leader", LeaderParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT))
     BLOCK = Leader
 

@@ -340,3 +340,21 @@ def test_errors_reach_a_host_that_switched_logging_off(archives):
         assert any("must divide the sampling period" in m and "[ERROR]" in m for m in c.messages), c.messages
     finally:
         c.free()
+
+
+def test_the_compliance_checkers_default_step(drive):
+    """The FMU Compliance Checker's default run steps every FMU at h = 0.16 s for 80 s: the wheel controller
+    stays bounded (sub-steps), the MPC refuses the step with a message (0.16 does not divide Ts)."""
+    ctrl = drive("WheelController", "checker-ctrl")
+    inputs = {**{f"w_d{i}": 1.0 for i in range(1, 5)}, **{f"w_d_dot{i}": 0.0 for i in range(1, 5)},
+              **{f"w{i}": 1.0 + 0.1 * i for i in range(1, 5)}}
+    for k in range(500):
+        ctrl.step(0.16 * k, 0.16, inputs)
+    f_hat = ctrl.get([f"f_hat{i}" for i in range(1, 5)])  # the ESO's estimate (one Euler step of 0.16 s: ~1e50)
+    assert all(abs(v) < 1e3 for v in f_hat.values()), f_hat
+    tau = ctrl.get([f"tau{i}" for i in range(1, 5)])  # open loop (no plant): large, growing with e2, finite
+    assert all(math.isfinite(v) for v in tau.values()), tau
+    mpc = drive("FormationMPC", "checker-mpc")
+    with pytest.raises(ComponentError) as err:
+        mpc.step(0.0, 0.16, {})
+    assert err.value.status == "DISCARD" and any("must divide the sampling period" in m for m in mpc.c.messages)
