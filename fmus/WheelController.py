@@ -12,7 +12,7 @@ class WheelController(BlockSlave):
     DESCRIPTION = ("Wheel dynamics controller of Wang et al. 2021: parameter controller = eso-asmc | smc | ratsmc; "
                    "nominal robot parameters; outputs the commanded torque (unsaturated), f_hat, s, e1, e2. Any "
                    "communication step: the command holds over it and the observer and integrals advance in "
-                   "forward-Euler sub-steps of at most max_substep (default 0.01 s)")
+                   "forward-Euler sub-steps of at most max_substep (default 0.1 s; the ESO is unstable above 0.134 s)")
     GROUPS = (
         Group("controller", ControllerParams),
         Group("eso", ESOParams, "eso_"),

@@ -343,11 +343,12 @@ class ControllerParams(Params):
     robot: RobotParams = field(default_factory=RobotParams)
     w_hat0: tuple = param((0.25, 1.5, 1.5, 0.25), unit="rad/s", symbol="w_hat(0)", eq="(32)",
                           doc="initial ESO speed estimate (adopted: w(0))", length=4)
-    max_substep: float = param(0.01, unit="s", symbol="", eq="(32)",
+    max_substep: float = param(0.1, unit="s", symbol="", eq="(32)",
                                doc="longest forward-Euler step of the observer and the laws' integrals: a "
                                    "communication step is cut into equal sub-steps no longer than this (adopted: "
-                                   "the paper scenario's h; Euler on the ESO (33) is unstable above about 0.134 s "
-                                   "with Kz1 = 20, Kz2 = 150)", lo=0, lo_open=True)
+                                   "0.1 s, the longest step of the paper's scenarios, whose Euler run reproduces "
+                                   "Table 2; Euler on the ESO (33) is unstable above about 0.134 s with Kz1 = 20, "
+                                   "Kz2 = 150)", lo=0, lo_open=True)
 
 
 @dataclass(frozen=True)
