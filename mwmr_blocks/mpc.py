@@ -33,9 +33,9 @@ def backend_from_params(params: MPCParams) -> QPBackend:
     if params.qp == "dnn":
         return make_backend("dnn", step=params.dnn_step, delay=params.dnn_delay, tol=params.dnn_tol,
                             max_iter=params.dnn_max_iter, kappa_max=params.dnn_kappa_max)
-    if params.qp == "daqp":
-        return make_backend("daqp")
-    return make_backend("cvxpy")
+    if params.qp in ("daqp", "cvxpy"):
+        return make_backend(params.qp)
+    raise ValueError(f"MPCParams.qp = {params.qp!r} is invalid: no QP back end of that name")
 
 
 @functools.lru_cache(maxsize=32)
