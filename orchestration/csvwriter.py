@@ -7,6 +7,7 @@ stdin closes after whole rows, 1 (with a message on stderr) otherwise.
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import numpy as np
@@ -16,6 +17,10 @@ BATCH = 1024
 
 
 def main(path: str, width: int) -> int:
+    # the run decides when to stop (it handles SIGINT/SIGTERM and then closes our stdin): a Ctrl-C sent to the
+    # terminal's whole process group must not cut the file short
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     src = sys.stdin.buffer
     row_bytes = 8 * width
     with open(path, "w", newline="") as out:

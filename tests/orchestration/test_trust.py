@@ -116,3 +116,20 @@ def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
         assert res["exit"] == 0, proc.stderr
         peaks[stop] = res["peak_rss"]
     assert peaks[800] <= 1.3 * peaks[80], peaks
+
+
+def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fmu_paths):
+    """A terminal's Ctrl-C reaches every process of the group, the results.csv writer included: it finishes the
+    rows the run recorded (it stops when the run closes its input)."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "3600", "--out", str(out), "--fmu-dir",
+                             _fmu_dir(fmu_paths), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    _wait_for(out / ".mwmr-run.lock")
+    time.sleep(1.5)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    info = json.loads((out / "run.json").read_text())
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 2 + info["status"]["steps_done"]
