@@ -380,12 +380,26 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
 
 
 # ------------------------------------------------------------------------------------------------
+def _external_run(system: System, coupling: str):
+    """What a run in an outside master needs: the system with the coupling that master has, the step order,
+    each component's outputs, the record's columns, the number of base steps and an empty record."""
+    import dataclasses
+
+    from .system import interface
+
+    system = dataclasses.replace(system, coupling=coupling)
+    order = system.step_order()
+    outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
+    columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    n_steps = int(round((system.stop_time - system.start_time) / system.step))
+    return system, order, outputs, columns, n_steps, np.full((n_steps + 1, 1 + len(columns)), np.nan)
+
+
 def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bool | None = None,
                  workdir: Path | None = None) -> RunResult:
     """Run ``system`` in OSP libcosim (libcosimpy): export it as SSP, load the archive, step it at the base
     step and read every output after every step through a last-value observer.  libcosim couples
     Jacobi-style whatever ``system.coupling`` says (the result's system records ``jacobi``)."""
-    import dataclasses
     import tempfile
 
     from libcosimpy.CosimEnums import CosimVariableType
@@ -397,13 +411,8 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
     from .system import interface
 
     start = _time.perf_counter()
-    system = dataclasses.replace(system, coupling="jacobi")
-    order = system.step_order()
-    outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
-    columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    system, order, outputs, columns, n_steps, data = _external_run(system, "jacobi")
     t0, h = system.start_time, system.step
-    n_steps = int(round((system.stop_time - t0) / h))
-    data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
     status: dict[str, Any] = {"ok": True, "status": "ok"}
     rows = 0
     bar = None
@@ -481,7 +490,6 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
     parameter sets (:data:`orchestration.ssp.PARAMETER_SET`) and read every output after every base step.
     ecos couples Jacobi-style and makes a decimated component's outputs visible after the next base step, so
     the result's system records ``jacobi-early``, the coupling of our own loop that equals it."""
-    import dataclasses
     import tempfile
 
     from .ssp import PARAMETER_SET, export_ssp
@@ -493,15 +501,10 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
         raise ValueError(f"--engine ecos needs ecospy and Debian's libtbb12 (pip install ecospy; apt-get install "
                          f"libtbb12): {exc}") from None
     start = _time.perf_counter()
-    system = dataclasses.replace(system, coupling="jacobi-early")
-    order = system.step_order()
-    outputs = {c.name: [n for n, m in interface(c.fmu).items() if m["causality"] == "output"] for c in order}
-    columns = [f"{c.name}.{o}" for c in order for o in outputs[c.name]]
+    system, order, outputs, columns, n_steps, data = _external_run(system, "jacobi-early")
     kinds = [interface(c.fmu)[o]["kind"] for c in order for o in outputs[c.name]]
     idents = [f"{c.name}::{o}" for c in order for o in outputs[c.name]]
     t0, h = system.start_time, system.step
-    n_steps = int(round((system.stop_time - t0) / h))
-    data = np.full((n_steps + 1, 1 + len(columns)), np.nan)
     status: dict[str, Any] = {"ok": True, "status": "ok"}
     rows = 0
     bar = None
