@@ -54,10 +54,7 @@ def _run(args) -> int:
                          csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
             metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
                                 figures=not args.no_figures)
-    except outdir.FolderInUse as exc:
-        print(f"mwmr run: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:  # input errors: system, parameters, output folder, FMU archives, run size
+    except ValueError as exc:  # input errors: system, parameters, output folder (in use too), FMU archives, size
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2
     s = result.status
