@@ -37,8 +37,13 @@ def _fig(title, xlabel="t [s]", ylabel=""):
 
 
 def _zoom(ax, window, t, series):
-    ax.set_xlim(*window)
+    """The paper's zoom window; a run too short for it keeps the whole time axis (and says so)."""
     mask = (t >= window[0]) & (t <= window[1])
+    if not mask.any():
+        ax.set_title(ax.get_title() + f" (the run ends before {window[0]:g} s: no zoom)", fontsize=9)
+        mask = np.ones_like(t, dtype=bool)
+    else:
+        ax.set_xlim(*window)
     vals = np.concatenate([s[mask] for s in series]) if series else np.zeros(1)
     lo, hi = float(np.min(vals)), float(np.max(vals))
     pad = 0.05 * (hi - lo) or 0.1

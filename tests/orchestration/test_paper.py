@@ -122,3 +122,14 @@ def test_formation_of_four_followers_converges(archives):
     # distinct offsets: the followers end at distinct places
     ends = {(round(r[f"plant{i}.x"][-1], 2), round(r[f"plant{i}.y"][-1], 2)) for i in range(1, 5)}
     assert len(ends) == 4
+
+
+def test_a_short_compare_is_declared_not_comparable_and_still_draws(archives, tmp_path, fmu_paths):
+    """Stop time 2 s: no ratio columns, the report says why, and the zoom figures (31-41 s) still draw."""
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    summary = compare("paper", tmp_path, engine="fmpy", fmu_dir=fmu_dir, stop_time=2.0, figures=True,
+                      progress=False, variant=False)
+    assert summary["ok"] and not summary["comparable"]
+    report = (tmp_path / "report.md").read_text()
+    assert "Not comparable with the paper's tables" in report and "x) |" not in report.split("### Table 2")[0]
+    assert len(list((tmp_path / "figures").glob("fig*.png"))) == 30
