@@ -24,6 +24,7 @@ import os
 import re
 import shutil
 import tempfile
+import tomllib
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -39,8 +40,23 @@ BLOCKS_DIR = ROOT / "mwmr_blocks"
 FMU_DIR_ENV = "MWMR_FMU_DIR"
 #: Adapter modules copied into every FMU (the four FMU scripts each go in as the FMU's own module).
 ADAPTER_FILES = ("__init__.py", "adapter.py", "variables.py")
-#: What a host's Python needs to run the FMUs (``pythonfmu deploy`` installs it).
-REQUIREMENTS = ("numpy>=1.24", "scipy>=1.10", "osqp>=1.0", "cvxpy>=1.5", "clarabel>=0.7")
+#: The distributions the FMUs' code imports in the host's Python; their version bounds are the project's own
+#: (pyproject.toml, the one source), written to ``resources/requirements.txt`` for ``pythonfmu deploy``.
+FMU_RUNTIME_PACKAGES = ("numpy", "scipy", "osqp", "cvxpy", "clarabel")
+
+
+def fmu_requirements() -> list[str]:
+    """The project's requirement lines of :data:`FMU_RUNTIME_PACKAGES`: from pyproject.toml in a source checkout,
+    else from the installed distribution's metadata."""
+    pyproject = ROOT / "pyproject.toml"
+    if pyproject.is_file():
+        deps = tomllib.loads(pyproject.read_text())["project"]["dependencies"]
+    else:
+        from importlib.metadata import requires
+
+        deps = [r for r in requires("mwmr-fmi") or [] if ";" not in r]
+    name = lambda req: re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].strip().lower()  # noqa: E731
+    return [d.split("#")[0].strip() for d in deps if name(d) in FMU_RUNTIME_PACKAGES]
 BUILD_INFO = "resources/mwmr_build.json"
 _XSD_INF = {"inf": "INF", "-inf": "-INF"}
 #: Order of the children of fmiModelDescription in the FMI 2.0 schema.
@@ -52,7 +68,7 @@ def source_hash() -> str:
     """SHA-256 of the sources an FMU is built from (blocks, adapter, FMU scripts, this build)."""
     import pythonfmu
 
-    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n{fmu_requirements()}\n".encode())
     for path in sorted([*BLOCKS_DIR.glob("*.py"), *HERE.glob("*.py")]):
         h.update(path.name.encode())
         h.update(path.read_bytes())
@@ -243,7 +259,7 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         script.parent.mkdir()
         shutil.copy2(HERE / f"{name}.py", script)
         req = stage / "requirements.txt"
-        req.write_text("\n".join(REQUIREMENTS) + "\n")
+        req.write_text("\n".join(fmu_requirements()) + "\n")
         fmu = Path(FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[root, req],
                                         canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                         canHandleVariableCommunicationStepSize=cls.VARIABLE_STEP))

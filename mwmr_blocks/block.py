@@ -63,10 +63,6 @@ def state_from_json(data: Mapping) -> State:
     return {k: np.array(v, dtype=float) for k, v in data.items()}
 
 
-def copy_state(state: State) -> State:
-    return {k: np.array(v, copy=True) for k, v in state.items()}
-
-
 class Block:
     """Base class: subclasses set ``inputs``, ``outputs`` and implement the three methods."""
 

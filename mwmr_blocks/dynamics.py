@@ -55,9 +55,6 @@ class WheelModel:
         self.M_inv = np.linalg.inv(self.M)
         self.M_inv_H = self.M_inv @ friction_matrix(robot)
 
-    def acceleration(self, w: np.ndarray, tau: np.ndarray, f_dis: np.ndarray) -> np.ndarray:
-        return self.M_inv @ saturate(tau, self.robot.tau_max) - self.M_inv_H @ w + f_dis
-
 
 class Disturbance:
     """The total disturbance f_dis(t) of Eq. (29) (rad/s^2), see :class:`DisturbanceParams`."""

@@ -42,11 +42,6 @@ def jacobian_pinv(robot: RobotParams) -> np.ndarray:
     return _WHEEL_SIGNS * np.array([1.0, 1.0, robot.L + robot.l]) / robot.R
 
 
-def rotation(theta: float) -> np.ndarray:
-    """Planar rotation of Eq. (4), body frame to world frame (the yaw row is the identity)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
 
 def world_velocity(theta: float, body_velocity) -> np.ndarray:
     """Eq. (4): ``[x_dot, y_dot, theta_dot] = Rot(theta) v``."""

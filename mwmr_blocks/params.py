@@ -349,23 +349,3 @@ class ControllerParams(Params):
                                    "0.1 s, the longest step of the paper's scenarios, whose Euler run reproduces "
                                    "Table 2; Euler on the ESO (33) is unstable above about 0.134 s with Kz1 = 20, "
                                    "Kz2 = 150)", lo=0, lo_open=True)
-
-
-@dataclass(frozen=True)
-class MetricParams(Params):
-    """Metric definitions of Tables 2-3."""
-
-    convergence_threshold: float = param(CONVERGENCE_THRESHOLD, unit="rad/s2", symbol="", eq="Table 2",
-                                         doc="convergence time = last time |f_i - f_hat_i| exceeds this (adopted)",
-                                         lo=0, lo_open=True)
-
-
-@dataclass(frozen=True)
-class ScenarioParams(Params):
-    """The paper's scenario, Section 5: length, dynamics step and integrator."""
-
-    t_start: float = param(0.0, unit="s", symbol="", eq="Section 5", doc="start time")
-    Tc: float = param(80.0, unit="s", symbol="T_c", eq="Table 1", doc="scenario length", lo=0, lo_open=True)
-    h: float = param(0.01, unit="s", symbol="h", eq="Section 5",
-                     doc="communication step of plant, controller and leader (adopted: 0.01 s)", lo=0, lo_open=True)
-    method: str = param("rk4", unit="", symbol="", eq="Section 5", doc="plant integrator (adopted: rk4 at h = 0.01 s)", choices=("euler", "rk4"))

@@ -46,12 +46,9 @@ class Plant(Block):
         self.model = WheelModel(self.robot)
         self.J = jacobian(self.robot)
 
-    def derivative(self, t: float, z: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29)."""
-        return self._derivative(t, z, self.model.M_inv @ saturate(tau, self.robot.tau_max))
-
     def _derivative(self, t: float, z: np.ndarray, drive: np.ndarray) -> np.ndarray:
-        """:meth:`derivative` with the torque term ``M^-1 sat(tau)`` (constant over a step) given."""
+        """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29), with the torque term
+        ``drive = M^-1 sat(tau)`` (constant over a step) given."""
         w = z[3:]
         out = np.empty(7)
         out[:3] = world_velocity(z[2], self.J @ w)  # Eq. (4): Rot(theta) J w

@@ -46,16 +46,11 @@ def _route_log(component, instance_name, status, category, message) -> None:
            f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
     name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
     target = _INSTANCES.get(name)
-    if target is not None:
+    if target is not None:  # (a message for an instance already freed has no reader: it is dropped)
         target._receive(text)
-    else:
-        _ORPHANS.append(f"{name}: {text}")
-        del _ORPHANS[:-MAX_MESSAGES]
 
 
 _CALLBACKS: list = []
-#: Messages for instances that no longer exist.
-_ORPHANS: list[str] = []
 
 
 def _shared_callbacks():
@@ -113,10 +108,9 @@ class FMUArchive:
 class FMUComponent:
     """One instance of an :class:`FMUArchive`."""
 
-    def __init__(self, archive: FMUArchive, instance_name: str, echo_log: bool = False):
+    def __init__(self, archive: FMUArchive, instance_name: str):
         self.archive = archive
         self.name = instance_name
-        self.echo_log = echo_log
         self.messages: list[str] = []
         self._n_logged = 0
         md = archive.md
@@ -131,8 +125,6 @@ class FMUComponent:
         self.messages.append(text)
         self._n_logged += 1
         del self.messages[:-MAX_MESSAGES]
-        if self.echo_log:
-            print(f"{self.name}: {text}")
 
     def _call(self, call: str, fn, *args):
         """Run one FMI call; a non-OK status, or an error the FMU logged during the call while returning OK

@@ -78,7 +78,7 @@ def test_integrator_order(method, order):
     w0 = np.array([1.0, 0.0, -1.0, 2.0])
     T = 0.5
     exact = _exact_wheels(T, w0, tau, robot)
-    f = lambda t, w: model.acceleration(w, tau, np.zeros(4))  # noqa: E731
+    f = lambda t, w: model.M_inv @ tau - model.M_inv_H @ w  # noqa: E731 - Eq. (29), |tau| below tau_max
     errors = [np.abs(integrate(f, 0.0, w0, T, method, n) - exact).max() for n in (32, 64, 128, 256)]
     assert min(errors) > 1e3 * np.finfo(float).eps, "errors must stay well above round-off"
     ratios = np.array(errors[:-1]) / np.array(errors[1:])

@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from mwmr_blocks import RobotParams
-from mwmr_blocks.kinematics import constraint_residual, jacobian, jacobian_pinv, rotation, world_velocity
+from mwmr_blocks.kinematics import constraint_residual, jacobian, jacobian_pinv, world_velocity
+
+
+def rotation(theta: float) -> np.ndarray:
+    """The planar rotation of Eq. (4) as a matrix: the oracle of world_velocity (which the product computes
+    in scalars)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 ROBOT = RobotParams()
 

@@ -8,7 +8,7 @@ import pytest
 from mwmr_blocks import params as P
 
 CLASSES = [P.RobotParams, P.DisturbanceParams, P.PlantParams, P.LeaderParams, P.MPCParams, P.ESOParams,
-           P.ESOASMCParams, P.SMCParams, P.RATSMCParams, P.ControllerParams, P.MetricParams, P.ScenarioParams]
+           P.ESOASMCParams, P.SMCParams, P.RATSMCParams, P.ControllerParams]
 
 
 def _bad_values(meta):

@@ -358,3 +358,18 @@ def test_the_compliance_checkers_default_step(drive):
     with pytest.raises(ComponentError) as err:
         mpc.step(0.0, 0.16, {})
     assert err.value.status == "DISCARD" and any("must divide the sampling period" in m for m in mpc.c.messages)
+
+
+def test_fmu_requirements_come_from_the_project(fmu_paths):
+    """One source for the requirements: the FMUs' requirements.txt holds pyproject.toml's lines of the packages
+    the FMU code imports."""
+    import tomllib
+    from pathlib import Path
+
+    from fmus.build import FMU_RUNTIME_PACKAGES, fmu_requirements
+
+    deps = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())["project"]["dependencies"]
+    expected = [d for d in deps if d.split(">")[0].split("=")[0].split("<")[0] in FMU_RUNTIME_PACKAGES]
+    assert fmu_requirements() == expected and len(expected) == len(FMU_RUNTIME_PACKAGES)
+    with zipfile.ZipFile(next(iter(fmu_paths.values()))) as z:
+        assert z.read("resources/requirements.txt").decode().split() == expected
