@@ -52,7 +52,8 @@ def test_defaults_valid_and_documented(cls):
     inst = cls()
     for row in cls.describe():
         assert row["doc"], f"{cls.__name__}.{row['name']} has no description"
-    assert dataclasses.replace(inst) == inst
+    described = {row["name"] for row in cls.describe()}
+    assert described == {f.name for f in dataclasses.fields(inst) if f.metadata}, cls.__name__
 
 
 def test_cross_field_check():

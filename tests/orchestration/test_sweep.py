@@ -43,7 +43,18 @@ def test_a_failing_case_is_recorded_and_the_others_finish(first_sweep):
     assert len(failed) == 1 and float(failed[0]["mass_scale"]) == -1.0
     assert "parameter m" in failed[0]["error"]
     ok = [r for r in rows if r["status"] == "ok"]
-    assert all(float(r["IAVE_w1"]) >= 0 and r["formation_error_final_m"] for r in ok)
+    assert len(ok) == 7
+    # a row holds its own case's metrics: rerun one case in-process (direct engine) and compare
+    from orchestration.master import run
+    from orchestration.results import compute_metrics
+    from orchestration.sweep import case_system
+
+    row = next(r for r in ok if float(r["mass_scale"]) == 1.1)
+    case = {"mass_scale": 1.1, "disturbance_scale": float(row["disturbance_scale"]), "sample": 0}
+    again = compute_metrics(run(case_system(spec_from_dict(SPEC, "<test>"), case), engine="direct",
+                                progress=False))["followers"][0]
+    assert float(row["IAVE_w1"]) == pytest.approx(again["table3"]["IAVE"][0], rel=1e-9)
+    assert float(row["formation_error_final_m"]) == pytest.approx(again["formation_error_final_m"], rel=1e-9)
     assert full["failed_total"] == 1
     assert (out / "figures" / "metric_distributions.png").exists()
 
