@@ -21,6 +21,7 @@ from .block import Block, State, names, vector
 from .dynamics import N_WHEELS, friction_matrix, mass_matrix, saturate
 from .params import ControllerParams, ESOParams, RobotParams
 from .plant import WHEELS
+from .registry import CONTROL_LAWS
 from .mpc import W_D, W_D_DOT
 
 TAU = names("tau", 4)
@@ -163,6 +164,8 @@ class RATSMC(ControlLaw):
 
 
 LAWS = {"eso-asmc": ESOASMC, "smc": SMC, "ratsmc": RATSMC}
+if tuple(LAWS) != CONTROL_LAWS:  # pragma: no cover - a law added in one place only
+    raise RuntimeError(f"mwmr_blocks.registry.CONTROL_LAWS {CONTROL_LAWS} and LAWS {tuple(LAWS)} differ")
 #: Relative tolerance when a communication step is cut into sub-steps (dt = max_substep is one sub-step).
 SUBSTEP_RTOL = 1e-9
 

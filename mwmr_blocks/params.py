@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from .registry import CONTROL_LAWS, QP_BACKENDS
+
 INF = math.inf
 
 #: Torque limit of each wheel motor, N m.  Adopted: the axes of Figs. 8, 11 and 13.
@@ -259,7 +261,7 @@ class MPCParams(Params):
     offset: tuple = param((0.0, 0.2, 0.0), unit="m, m, rad", symbol="x_d", eq="(23)",
                           doc="desired formation offset (lx_d, ly_d, theta_e_d) (adopted: (0, 0.2, 0))", length=3)
     qp: str = param("osqp", unit="", symbol="", eq="(24)", doc="QP back end (daqp: optional package)",
-                    choices=("osqp", "dnn", "cvxpy", "daqp"))
+                    choices=QP_BACKENDS)
     wd_dot: str = param("backward", unit="", symbol="w_d_dot", eq="(42)",
                         doc="desired wheel acceleration: backward difference over Ts, or zero (adopted)",
                         choices=("backward", "zero"))
@@ -334,7 +336,7 @@ class RATSMCParams(Params):
 class ControllerParams(Params):
     """The wheel controller of one robot: which law, its gains, the ESO and the nominal robot."""
 
-    controller: str = param("eso-asmc", unit="", symbol="", eq="Section 4-5", doc="control law", choices=("eso-asmc", "smc", "ratsmc"))
+    controller: str = param("eso-asmc", unit="", symbol="", eq="Section 4-5", doc="control law", choices=CONTROL_LAWS)
 
     eso: ESOParams = field(default_factory=ESOParams)
     asmc: ESOASMCParams = field(default_factory=ESOASMCParams)

@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import sparse
 
+from .registry import QP_BACKENDS
+
 #: Status codes reported by every back end (and by the FormationMPC output ``qp_status``).
 STATUS_SOLVED = 0
 STATUS_INACCURATE = 1
@@ -473,17 +475,16 @@ REFERENCE_OPTIONS = {
 #: Stand-in for an infinite bound in the cvxpy reference (far beyond any reachable value).
 _BIG = 1e12
 
-BACKENDS = ("osqp", "dnn", "cvxpy", "daqp")
+BACKENDS = QP_BACKENDS  # the registry's names (mwmr_blocks.registry)
+
+
+_CLASSES = {"osqp": OSQPBackend, "dnn": DNNBackend, "cvxpy": CVXPYBackend, "daqp": DAQPBackend}
+if tuple(_CLASSES) != BACKENDS:  # pragma: no cover - a back end added in one place only
+    raise RuntimeError(f"mwmr_blocks.registry.QP_BACKENDS {BACKENDS} and the back end classes {tuple(_CLASSES)} differ")
 
 
 def make_backend(name: str, **options) -> QPBackend:
     """The QP back end called ``name`` (one of :data:`BACKENDS`)."""
-    if name == "osqp":
-        return OSQPBackend(**options)
-    if name == "dnn":
-        return DNNBackend(**options)
-    if name == "cvxpy":
-        return CVXPYBackend(**options)
-    if name == "daqp":
-        return DAQPBackend(**options)
-    raise ValueError(f"qp = {name!r} is invalid: must be one of {', '.join(BACKENDS)}")
+    if name not in _CLASSES:
+        raise ValueError(f"qp = {name!r} is invalid: must be one of {', '.join(BACKENDS)}")
+    return _CLASSES[name](**options)
