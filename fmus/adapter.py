@@ -22,7 +22,6 @@ block from them; everything else is here, once:
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import json
 import math
 import os
@@ -33,9 +32,9 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from mwmr_blocks.block import Block, state_from_json, state_to_json
-from mwmr_blocks.params import ParameterError, Params
 
-from .variables import INTEGER_SIGNALS, SIGNALS, check_name, check_unit, element_units
+from .models import Model, interface
+from .variables import INTEGER_SIGNALS, check_name, check_unit
 
 #: Version of the saved FMU state layout.
 STATE_VERSION = 1
@@ -44,95 +43,17 @@ STATE_VERSION = 1
 LOGGER_FLAG_OFFSET = 8
 
 
-@dataclasses.dataclass(frozen=True)
-class ParamVar:
-    """One FMU parameter: element ``index`` (or the whole scalar) of field ``field`` of group ``group``."""
-
-    name: str
-    group: str
-    field: str
-    index: int | None
-    kind: str  # "real", "integer" or "string"
-    default: Any
-    unit: str
-    description: str
-
-
-@dataclasses.dataclass(frozen=True)
-class Group:
-    """A parameter dataclass exposed with ``prefix`` on its field names, known as ``key`` to the FMU."""
-
-    key: str
-    cls: type
-    prefix: str = ""
-    #: the fields the FMU uses (None: all); the others keep their defaults and are not FMU parameters
-    only: tuple[str, ...] | None = None
-
-
-#: The robot parameters the kinematics (1)-(2) use: the FMUs that need no dynamics expose only these.
-KINEMATIC_ROBOT = ("R", "L", "l")
-
-
-def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
-    """The FMU parameters of ``groups``, in a stable order."""
-    out: list[ParamVar] = []
-    for g in groups:
-        for f in dataclasses.fields(g.cls):
-            meta = f.metadata
-            if not meta or (g.only is not None and f.name not in g.only):
-                continue  # nested parameter sets are groups of their own; unused fields are no parameter
-            default = f.default
-            doc = f"{meta['doc']} [{meta['symbol'] or f.name}, {meta['eq']}]" if meta["eq"] else meta["doc"]
-            kind = "string" if meta["choices"] else "integer" if meta["integer"] else "real"
-            if meta["length"]:
-                units = element_units(meta["unit"], meta["length"])
-                for i in range(meta["length"]):
-                    out.append(ParamVar(f"{g.prefix}{f.name}_{i + 1}", g.key, f.name, i, kind, default[i],
-                                        units[i], f"{doc}, component {i + 1}"))
-            else:
-                unit = "" if kind == "string" else (meta["unit"] or "1")
-                out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc))
-    return out
-
-
-def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str, Params]:
-    """Validated parameter dataclasses, one per group, from FMU parameter values by name (missing names
-    take their defaults).  A bad value raises ParameterError naming the FMU variable."""
-    pvars = parameter_vars(groups)
-    known = {p.name for p in pvars}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)}", unknown[0], values[unknown[0]])
-    kwargs: dict[str, dict[str, Any]] = {g.key: {} for g in groups}
-    for p in pvars:
-        value = values.get(p.name, p.default)
-        if p.index is None:
-            kwargs[p.group][p.field] = value
-        else:
-            kwargs[p.group].setdefault(p.field, []).append(value)
-    out = {}
-    for g in groups:
-        try:
-            out[g.key] = g.cls(**kwargs[g.key])
-        except ParameterError as exc:
-            names = [p.name for p in pvars if p.group == g.key and p.field == exc.field
-                     and (exc.index is None or p.index == exc.index)]
-            raise ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value, exc.index) from None
-    return out
-
-
 class BlockSlave(Fmi2Slave):
-    """Base of the four FMUs.  Subclasses set ``GROUPS``, ``BLOCK`` (the block class, for the variable
-    names), ``DESCRIPTION``, ``STEP_SIZE`` (the default communication step) and implement the
-    classmethod :meth:`make_block`."""
+    """Base of the four FMUs.  A subclass sets ``MODEL`` (its :class:`fmus.models.Model`); the variables, the
+    block and the description come from that table (:func:`fmus.models.interface`)."""
 
-    GROUPS: tuple[Group, ...] = ()
-    BLOCK: type[Block] = Block
-    DESCRIPTION = ""
-    STEP_SIZE = 0.01
-    #: modelDescription's canHandleVariableCommunicationStepSize
-    VARIABLE_STEP = True
-    STOP_TIME = 80.0
+    MODEL: Model
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        m = cls.MODEL
+        cls.GROUPS, cls.BLOCK, cls.DESCRIPTION = m.groups, m.block, m.description
+        cls.STEP_SIZE, cls.VARIABLE_STEP, cls.STOP_TIME = m.step_size, m.variable_step, m.stop_time
 
     author = "mwmr-fmi developers"
     license = "MIT"
@@ -142,7 +63,8 @@ class BlockSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._logger_flag = self._find_logger_flag(kwargs.get("logger"))
         self.description = self.DESCRIPTION
-        self._params = {p.name: p for p in parameter_vars(self.GROUPS)}
+        self._vars = interface(self.MODEL.name)
+        self._params = {v.name: v.parameter for v in self._vars.values() if v.parameter is not None}
         self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
         self._in: dict[str, float] = {name: 0.0 for name in self.BLOCK.inputs}
         self._out: dict[str, float] = {name: 0.0 for name in self.BLOCK.outputs}
@@ -191,46 +113,29 @@ class BlockSlave(Fmi2Slave):
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
-        all_names = [*self._params, *self.BLOCK.inputs, *self.BLOCK.outputs]
-        clash = sorted({n for n in all_names if all_names.count(n) > 1})
-        if clash:
-            raise ValueError(f"{type(self).__name__}: variable names used twice: {', '.join(clash)}")
-        for p in self._params.values():
-            check_name(p.name)
-            getter = (lambda n=p.name: self._values[n])
-            setter = (lambda v, n=p.name: self._set_param(n, v))
-            common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                          description=p.description, getter=getter, setter=setter)
-            if p.kind == "string":
-                self.register_variable(String(p.name, **common))
-            elif p.kind == "integer":
-                self.register_variable(Integer(p.name, **common))
-            else:
-                check_unit(p.unit)
-                self.register_variable(Real(p.name, **common))
-        for name in self.BLOCK.inputs:
-            check_name(name)
-            check_unit(SIGNALS[name][0])
-            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                                        description=SIGNALS[name][1], getter=(lambda n=name: self._in[n]),
-                                        setter=(lambda v, n=name: self._set_input(n, v))))
-        for name in self.BLOCK.outputs:
-            check_name(name)
-            check_unit(SIGNALS[name][0])
-            if name in INTEGER_SIGNALS:
-                self.register_variable(Integer(name, causality=Fmi2Causality.output,
+        """Register the variables of the model's interface table, in its order."""
+        for v in self._vars.values():
+            check_name(v.name)
+            if v.kind == "real":
+                check_unit(v.unit)
+            if v.causality == "parameter":
+                common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                              description=v.description, getter=(lambda n=v.name: self._values[n]),
+                              setter=(lambda x, n=v.name: self._set_param(n, x)))
+                self.register_variable({"string": String, "integer": Integer, "real": Real}[v.kind](v.name, **common))
+            elif v.causality == "input":
+                self.register_variable(Real(v.name, causality=Fmi2Causality.input,
+                                            variability=Fmi2Variability.continuous, description=v.description,
+                                            getter=(lambda n=v.name: self._in[n]),
+                                            setter=(lambda x, n=v.name: self._set_input(n, x))))
+            elif v.kind == "integer":
+                self.register_variable(Integer(v.name, causality=Fmi2Causality.output,
                                                variability=Fmi2Variability.discrete, initial=Fmi2Initial.calculated,
-                                               description=SIGNALS[name][1], getter=(lambda n=name: int(self._out[n]))))
-                continue
-            self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                        initial=Fmi2Initial.calculated, description=SIGNALS[name][1],
-                                        getter=(lambda n=name: self._out[n])))
-
-    def units(self) -> dict[str, str]:
-        """Unit of every Real variable (used by the build to complete modelDescription.xml)."""
-        out = {p.name: p.unit for p in self._params.values() if p.kind == "real"}
-        out.update({n: SIGNALS[n][0] for n in (*self.BLOCK.inputs, *self.BLOCK.outputs) if n not in INTEGER_SIGNALS})
-        return out
+                                               description=v.description, getter=(lambda n=v.name: int(self._out[n]))))
+            else:
+                self.register_variable(Real(v.name, causality=Fmi2Causality.output,
+                                            variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
+                                            description=v.description, getter=(lambda n=v.name: self._out[n])))
 
     def _set_param(self, name: str, value: Any) -> None:
         # stored as given; validated (with its range) when initialisation ends
@@ -242,13 +147,9 @@ class BlockSlave(Fmi2Slave):
     # -- parameters -> block -----------------------------------------------------------------------
     @classmethod
     def block_from_values(cls, values: dict[str, Any]) -> Block:
-        """The block of this FMU for the FMU parameter ``values`` (defaults for the others); used by the
-        adapter itself and by the in-process ``direct`` engine, so both build the same block."""
-        return cls.make_block(group_params(cls.GROUPS, values))
-
-    @classmethod
-    def make_block(cls, params: dict[str, Params]) -> Block:  # pragma: no cover - interface
-        raise NotImplementedError
+        """The block of this FMU for the FMU parameter ``values`` (:meth:`fmus.models.Model.block_from_values`,
+        which the ``direct`` engine calls too)."""
+        return cls.MODEL.block_from_values(values)
 
     def _ensure_block(self) -> None:
         if self._block is None or self._built_from != self._values:

@@ -31,6 +31,7 @@ from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from . import FMU_NAMES, native
+from .models import MODELS, Model, interface
 from .variables import UNITS
 
 HERE = Path(__file__).resolve().parent
@@ -39,7 +40,7 @@ BLOCKS_DIR = ROOT / "mwmr_blocks"
 #: Environment variable naming the FMU folder (overrides the per-user cache, see :func:`default_fmu_dir`).
 FMU_DIR_ENV = "MWMR_FMU_DIR"
 #: Adapter modules copied into every FMU (the four FMU scripts each go in as the FMU's own module).
-ADAPTER_FILES = ("__init__.py", "adapter.py", "variables.py")
+ADAPTER_FILES = ("__init__.py", "adapter.py", "models.py", "variables.py")
 #: The distributions the FMUs' code imports in the host's Python; their version bounds are the project's own
 #: (pyproject.toml, the one source), written to ``resources/requirements.txt`` for ``pythonfmu deploy``.
 FMU_RUNTIME_PACKAGES = ("numpy", "scipy", "osqp", "cvxpy", "clarabel")
@@ -96,11 +97,11 @@ def slave_class(name: str):
     return getattr(importlib.import_module(f"fmus.{name}"), name)
 
 
-def complete_model_description(xml_text: bytes | str, cls) -> str:
+def complete_model_description(xml_text: bytes | str, model: Model) -> str:
     """modelDescription.xml of pythonfmu completed with units, dependencies, initial unknowns and the
     default experiment (see the module docstring)."""
     root = ET.fromstring(xml_text)
-    units = cls(instance_name="build").units()
+    units = {v.name: v.unit for v in interface(model.name).values() if v.kind == "real"}
     variables = root.find("ModelVariables")
     used: list[str] = []
     output_indices = []
@@ -125,8 +126,8 @@ def complete_model_description(xml_text: bytes | str, cls) -> str:
         if UNITS[unit]:
             ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
     root.append(unit_defs)
-    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(cls.STOP_TIME)),
-                  stepSize=repr(float(cls.STEP_SIZE)))
+    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(model.stop_time)),
+                  stepSize=repr(float(model.step_size)))
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
@@ -247,7 +248,7 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
     library fixed (:mod:`fmus.native`), the model description completed."""
     from pythonfmu.builder import FmuBuilder
 
-    cls = slave_class(name)
+    model = MODELS[name]
     digest = digest or source_hash()
     package = private_package(name, digest)
     out_dir = resolve_fmu_dir(out_dir)
@@ -262,14 +263,14 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         req.write_text("\n".join(fmu_requirements()) + "\n")
         fmu = Path(FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[root, req],
                                         canGetAndSetFMUstate=True, canSerializeFMUstate=True,
-                                        canHandleVariableCommunicationStepSize=cls.VARIABLE_STEP))
+                                        canHandleVariableCommunicationStepSize=model.variable_step))
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
             xml = z.read("modelDescription.xml")
             library, patch = native.patched(z.read(binary))
         info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
                           indent=1).encode()
-        _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, cls).encode("utf-8"),
+        _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, model).encode("utf-8"),
                        BUILD_INFO: info, f"resources/{name}.py": _shim(name, package).encode(), binary: library})
         target = out_dir / fmu.name
         partial = out_dir / f".{fmu.name}.{os.getpid()}.tmp"  # same file system: the rename is atomic

@@ -82,19 +82,19 @@ class DirectRuntime:
     """A component as its block, in-process."""
 
     def __init__(self, component, engine_options: dict):
-        from fmus.build import slave_class
+        from fmus.models import model
 
         self.name = component.name
-        self.cls = slave_class(component.fmu)
-        self.inputs = list(self.cls.BLOCK.inputs)
-        self.outputs = list(self.cls.BLOCK.outputs)
+        self.model = model(component.fmu)
+        self.inputs = list(self.model.block.inputs)
+        self.outputs = list(self.model.block.outputs)
         self.parameters = dict(component.parameters)
         self.block = None
         self.state = None
 
     def initialize(self, t0: float) -> np.ndarray:
         try:
-            self.block = self.cls.block_from_values(self.parameters)
+            self.block = self.model.block_from_values(self.parameters)
         except ValueError as exc:
             raise StepFailure(self.name, "initialize", t0, str(exc)) from None
         self.state = self.block.initial_state()

@@ -147,30 +147,21 @@ class System:
 
 # ------------------------------------------------------------------------------------------------
 def interface(fmu: str) -> dict[str, dict]:
-    """Variables of an FMU model, from its adapter class (no build needed): name -> kind, causality, unit."""
-    from fmus import FMU_NAMES
-    from fmus.adapter import parameter_vars
-    from fmus.build import slave_class
-    from fmus.variables import INTEGER_SIGNALS, SIGNALS
+    """Variables of an FMU model (:func:`fmus.models.interface`, no pythonfmu and no build needed): name ->
+    causality, kind, unit."""
+    from fmus.models import MODELS, interface as model_interface
 
-    if fmu not in FMU_NAMES:
+    if fmu not in MODELS:
         raise KeyError(fmu)
-    cls = slave_class(fmu)
-    out = {p.name: {"causality": "parameter", "kind": p.kind, "unit": p.unit} for p in parameter_vars(cls.GROUPS)}
-    for n in cls.BLOCK.inputs:
-        out[n] = {"causality": "input", "kind": "real", "unit": SIGNALS[n][0]}
-    for n in cls.BLOCK.outputs:
-        out[n] = {"causality": "output", "kind": "integer" if n in INTEGER_SIGNALS else "real", "unit": SIGNALS[n][0]}
-    return out
+    return {n: {"causality": v.causality, "kind": v.kind, "unit": v.unit} for n, v in model_interface(fmu).items()}
 
 
 def block_parameters(fmu: str, values: dict) -> dict:
     """The validated parameter dataclasses of a component of ``fmu`` (ParameterError naming the FMU variable,
     the value and its range)."""
-    from fmus.adapter import group_params
-    from fmus.build import slave_class
+    from fmus.models import group_params, model
 
-    return group_params(slave_class(fmu).GROUPS, values)
+    return group_params(model(fmu).groups, values)
 
 
 def _fail(system: System, entry: str, what: str) -> None:

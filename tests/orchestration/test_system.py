@@ -112,3 +112,37 @@ def test_built_in_scenarios_are_valid(name):
 def test_unknown_scenario():
     with pytest.raises(ValueError, match="neither a built-in"):
         resolve("no-such-scenario")
+
+
+def test_validating_a_system_needs_no_pythonfmu():
+    """The model table (fmus.models) is free of pythonfmu: loading and validating a system, its interface
+    included, imports neither pythonfmu nor the FMU adapters."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from orchestration.scenarios import resolve; from orchestration.system import interface;"
+            "resolve('formation'); interface('FormationMPC');"
+            "bad = [m for m in ('pythonfmu', 'fmus.adapter') if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_the_model_table_is_what_the_fmus_declare(fmu_paths):
+    """One table: every FMU's modelDescription lists exactly the variables of fmus.models.interface, in order,
+    with their causality, FMI type and unit."""
+    import zipfile
+    from xml.etree import ElementTree as ET
+
+    from fmus.models import interface as model_interface
+
+    for name, path in fmu_paths.items():
+        with zipfile.ZipFile(path) as z:
+            svs = ET.fromstring(z.read("modelDescription.xml")).find("ModelVariables").findall("ScalarVariable")
+        table = list(model_interface(name).values())
+        assert [sv.get("name") for sv in svs] == [v.name for v in table], name
+        for sv, v in zip(svs, table):
+            assert sv.get("causality") == v.causality, v.name
+            typ = next(iter(sv)).tag
+            assert typ == {"real": "Real", "integer": "Integer", "string": "String"}[v.kind], v.name
+            if typ == "Real":
+                assert next(iter(sv)).get("unit") == v.unit, v.name

@@ -1,0 +1,195 @@
+"""The four models' interfaces, once, free of pythonfmu: the table that the FMU adapters, the build, system
+validation, the SSP export and the in-process ``direct`` engine all read.
+
+A :class:`Model` names its parameter groups (dataclasses of :mod:`mwmr_blocks.params`), its block, how the block
+is made from the groups, its description and communication-step facts.  :func:`interface` derives every
+variable (name, causality, FMI type, unit, description; parameters with their group, field and default) once per
+model: parameters from the dataclass fields (vectors as ``name_1..n``; choices as String, integers as Integer),
+inputs and outputs from the block's names with :data:`fmus.variables.SIGNALS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from typing import Any, Callable
+
+from mwmr_blocks.block import Block
+from mwmr_blocks.controllers import WheelController as WheelControllerBlock
+from mwmr_blocks.leader import Leader
+from mwmr_blocks.mpc import FormationMPC as FormationMPCBlock
+from mwmr_blocks.params import (ControllerParams, DisturbanceParams, ESOASMCParams, ESOParams, LeaderParams,
+                                MPCParams, ParameterError, Params, PlantParams, RATSMCParams, RobotParams,
+                                SMCParams)
+from mwmr_blocks.plant import Plant
+
+from . import FMU_NAMES
+from .variables import INTEGER_SIGNALS, SIGNALS, element_units
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamVar:
+    """One FMU parameter: element ``index`` (or the whole scalar) of field ``field`` of group ``group``."""
+
+    name: str
+    group: str
+    field: str
+    index: int | None
+    kind: str  # "real", "integer" or "string"
+    default: Any
+    unit: str
+    description: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Group:
+    """A parameter dataclass exposed with ``prefix`` on its field names, known as ``key`` to the FMU."""
+
+    key: str
+    cls: type
+    prefix: str = ""
+    #: the fields the FMU uses (None: all); the others keep their defaults and are not FMU parameters
+    only: tuple[str, ...] | None = None
+
+
+#: The robot parameters the kinematics (1)-(2) use: the FMUs that need no dynamics expose only these.
+KINEMATIC_ROBOT = ("R", "L", "l")
+
+
+def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
+    """The FMU parameters of ``groups``, in a stable order."""
+    out: list[ParamVar] = []
+    for g in groups:
+        for f in dataclasses.fields(g.cls):
+            meta = f.metadata
+            if not meta or (g.only is not None and f.name not in g.only):
+                continue  # nested parameter sets are groups of their own; unused fields are no parameter
+            default = f.default
+            doc = f"{meta['doc']} [{meta['symbol'] or f.name}, {meta['eq']}]" if meta["eq"] else meta["doc"]
+            kind = "string" if meta["choices"] else "integer" if meta["integer"] else "real"
+            if meta["length"]:
+                units = element_units(meta["unit"], meta["length"])
+                for i in range(meta["length"]):
+                    out.append(ParamVar(f"{g.prefix}{f.name}_{i + 1}", g.key, f.name, i, kind, default[i],
+                                        units[i], f"{doc}, component {i + 1}"))
+            else:
+                unit = "" if kind == "string" else (meta["unit"] or "1")
+                out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc))
+    return out
+
+
+def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str, Params]:
+    """Validated parameter dataclasses, one per group, from FMU parameter values by name (missing names
+    take their defaults).  A bad value raises ParameterError naming the FMU variable."""
+    pvars = parameter_vars(groups)
+    known = {p.name for p in pvars}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)}", unknown[0], values[unknown[0]])
+    kwargs: dict[str, dict[str, Any]] = {g.key: {} for g in groups}
+    for p in pvars:
+        value = values.get(p.name, p.default)
+        if p.index is None:
+            kwargs[p.group][p.field] = value
+        else:
+            kwargs[p.group].setdefault(p.field, []).append(value)
+    out = {}
+    for g in groups:
+        try:
+            out[g.key] = g.cls(**kwargs[g.key])
+        except ParameterError as exc:
+            names = [p.name for p in pvars if p.group == g.key and p.field == exc.field
+                     and (exc.index is None or p.index == exc.index)]
+            raise ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value, exc.index) from None
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Variable:
+    """One FMU variable: ``causality`` parameter / input / output, ``kind`` real / integer / string."""
+
+    name: str
+    causality: str
+    kind: str
+    unit: str
+    description: str
+    parameter: ParamVar | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Model:
+    """One FMU model: its parameter groups, block, the block's construction from the groups' dataclasses, its
+    description, default communication step and whether it accepts a varying step."""
+
+    name: str
+    description: str
+    groups: tuple[Group, ...]
+    block: type[Block]
+    make: Callable[[dict[str, Params]], Block]
+    step_size: float = 0.01
+    variable_step: bool = True
+    stop_time: float = 80.0
+
+    def block_from_values(self, values: dict[str, Any]) -> Block:
+        """The block for FMU parameter ``values`` by name (defaults for the others): the adapter and the
+        ``direct`` engine build the same block this way.  A bad value raises ParameterError naming it."""
+        return self.make(group_params(self.groups, values))
+
+
+def _controller(params: dict[str, Params]) -> Block:
+    p = dataclasses.replace(params["controller"], eso=params["eso"], asmc=params["asmc"], smc=params["smc"],
+                            ratsmc=params["ratsmc"], robot=params["robot"])
+    return WheelControllerBlock(p)
+
+
+MODELS: dict[str, Model] = {m.name: m for m in (
+    Model("MecanumLeader",
+          "Leader robot of Wang et al. 2021: wheel speeds (47) or a body-velocity profile; outputs pose, body "
+          "velocity and wheel speeds. Any communication step: the pose (4) is integrated by method (euler / rk4) "
+          "in substeps equal sub-steps",
+          (Group("leader", LeaderParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), Leader,
+          lambda p: Leader(p["leader"], p["robot"])),
+    Model("MecanumPlant",
+          "Mecanum robot of Wang et al. 2021: wheel dynamics (29) with torque saturation (30), disturbance f_dis "
+          "and world kinematics (4); true parameters may differ from nominal. Any communication step: integrated "
+          "by method (euler / rk4) in substeps equal sub-steps",
+          (Group("robot", RobotParams), Group("plant", PlantParams), Group("disturbance", DisturbanceParams, "dist_")),
+          Plant, lambda p: Plant(p["robot"], p["plant"], p["disturbance"])),
+    Model("FormationMPC",
+          "Formation MPC of Wang et al. 2021 for one follower (the stacked problem (17) is separable): linear model "
+          "(16)-(18), increments, bounds (20), QP (24) by osqp, the delayed projection network (25)-(28) or cvxpy. "
+          "Communication step: a fixed h with Ts / h a whole number (h = Ts, or h = Ts / r in a host that steps "
+          "every FMU at one rate: it samples every Ts and holds its outputs in between); any other step is refused "
+          "(fmi2Discard, with a message)",
+          (Group("mpc", MPCParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), FormationMPCBlock,
+          lambda p: FormationMPCBlock(p["mpc"], p["robot"]), step_size=0.1,
+          variable_step=False),  # the step must stay one divisor of Ts (the sample count is in the state)
+    Model("WheelController",
+          "Wheel dynamics controller of Wang et al. 2021: parameter controller = eso-asmc | smc | ratsmc; nominal "
+          "robot parameters; outputs the commanded torque (unsaturated), f_hat, s, e1, e2. Any communication step: "
+          "the command holds over it and the observer and integrals advance in forward-Euler sub-steps of at most "
+          "max_substep (default 0.1 s; the ESO is unstable above 0.134 s)",
+          (Group("controller", ControllerParams), Group("eso", ESOParams, "eso_"), Group("asmc", ESOASMCParams, "asmc_"),
+           Group("smc", SMCParams, "smc_"), Group("ratsmc", RATSMCParams, "ratsmc_"), Group("robot", RobotParams)),
+          WheelControllerBlock, _controller),
+)}
+if tuple(MODELS) != FMU_NAMES:  # pragma: no cover - a model added in one place only
+    raise RuntimeError(f"fmus.models.MODELS {tuple(MODELS)} and fmus.FMU_NAMES {FMU_NAMES} differ")
+
+
+def model(name: str) -> Model:
+    if name not in MODELS:
+        raise KeyError(f"FMU model {name!r} is unknown: must be one of {', '.join(MODELS)}")
+    return MODELS[name]
+
+
+@functools.cache
+def interface(name: str) -> dict[str, Variable]:
+    """Every variable of model ``name`` by name, in registration order: parameters, inputs, outputs."""
+    m = model(name)
+    out = {p.name: Variable(p.name, "parameter", p.kind, p.unit, p.description, p) for p in parameter_vars(m.groups)}
+    for n in m.block.inputs:
+        out[n] = Variable(n, "input", "real", SIGNALS[n][0], SIGNALS[n][1])
+    for n in m.block.outputs:
+        out[n] = Variable(n, "output", "integer" if n in INTEGER_SIGNALS else "real", SIGNALS[n][0], SIGNALS[n][1])
+    return out
