@@ -395,6 +395,14 @@ def _external_run(system: System, coupling: str):
     return system, order, outputs, columns, n_steps, np.full((n_steps + 1, 1 + len(columns)), np.nan)
 
 
+def _external_result(system, engine, columns, data, rows, status, n_steps, start) -> RunResult:
+    """The RunResult of a run in an outside master: the rows it recorded, its status with the step counts."""
+    status.setdefault("steps_done", max(rows - 1, 0))
+    status.setdefault("steps_planned", n_steps)
+    return RunResult(system, engine, columns, data[:rows], status, _time.perf_counter() - start,
+                     {c.name: dict(c.parameters) for c in system.components})
+
+
 def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bool | None = None,
                  workdir: Path | None = None) -> RunResult:
     """Run ``system`` in OSP libcosim (libcosimpy): export it as SSP, load the archive, step it at the base
@@ -478,10 +486,7 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
             if bar is not None:
                 bar.close()
             execution = observer = initial = None  # noqa: F841 - free libcosim's FMU instances now
-    status.setdefault("steps_done", max(rows - 1, 0))
-    status.setdefault("steps_planned", n_steps)
-    return RunResult(system, "libcosim", columns, data[:rows], status, _time.perf_counter() - start,
-                     {c.name: dict(c.parameters) for c in system.components})
+    return _external_result(system, "libcosim", columns, data, rows, status, n_steps, start)
 
 
 def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool | None = None,
@@ -540,10 +545,7 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
             if sim is not None:
                 sim.terminate()
                 sim.free()
-    status.setdefault("steps_done", max(rows - 1, 0))
-    status.setdefault("steps_planned", n_steps)
-    return RunResult(system, "ecos", columns, data[:rows], status, _time.perf_counter() - start,
-                     {c.name: dict(c.parameters) for c in system.components})
+    return _external_result(system, "ecos", columns, data, rows, status, n_steps, start)
 
 
 def _libcosim_error() -> str:
