@@ -275,7 +275,7 @@ RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 def clear_run(out: Path, names=RUN_FILES) -> None:
     """Remove the previous run's files from ``out`` (``run.json`` first: a folder whose run.json is missing
     holds no complete run), so that a folder never mixes two runs' files."""
-    for name in ("run.json", *names) if "run.json" in names else names:
+    for name in sorted(names, key=lambda n: n != "run.json"):  # run.json first
         path = out / name
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path)
@@ -321,8 +321,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
     the metrics."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name in ("run.json", "metrics.json", "figures"):  # the previous run's (results.csv: replaced below)
-        clear_run(out, (name,))
+    clear_run(out, ("run.json", "metrics.json", "figures"))  # the previous run's (results.csv: replaced below)
     run_id = uuid.uuid4().hex
     if getattr(result, "csv_path", None) != out / "results.csv":  # not streamed there by the master
         write_csv(result, out / "results.csv")

@@ -19,14 +19,15 @@ import numpy as np
 from orchestration.master import run
 from orchestration.paper_values import CONTROLLERS
 from orchestration.scenarios import resolve
+from tests.helpers import EXCLUDED
 
 HERE = Path(__file__).resolve().parent
 #: Simulated time of each golden run, s.
 STOP_TIME = 10.0
 #: Keep every EVERY-th communication point (h = 0.01 s: every 0.1 s).
 EVERY = 10
-#: Columns that are wall-clock measurements, not functions of the model.
-WALL_CLOCK = ("qp_solve_time",)
+#: Columns that are wall-clock measurements, not functions of the model (the tests' one list of them).
+WALL_CLOCK = EXCLUDED
 
 
 def path(controller: str) -> Path:
