@@ -179,8 +179,13 @@ def _sweep(args) -> int:
         print(f"mwmr sweep: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or Path("out") / f"sweep-{spec.name}")
-    res = sweep(spec, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit, stop_time=args.stop_time,
-                fmu_dir=args.fmu_dir, progress=_progress(args), keep_failed=args.keep_failed)
+    try:
+        res = sweep(spec, out, scheduler=args.scheduler, workers=args.workers, limit=args.limit,
+                    stop_time=args.stop_time, fmu_dir=args.fmu_dir, progress=_progress(args),
+                    keep_failed=args.keep_failed)
+    except SpecError as exc:  # dask.distributed missing
+        print(f"mwmr sweep: {exc}", file=sys.stderr)
+        return 2
     print(f"{spec.name}: {res['cases']} cases, {res['ran']} run now, {res['skipped']} already done, "
           f"{res['failed_total']} failed in all; {res['wall_time_s']:.1f} s -> {res['summary']}")
     if res["cases"] and not res["ok_total"]:

@@ -346,7 +346,10 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     path."""
     import dataclasses
 
-    from dask.distributed import Client, LocalCluster, as_completed
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:
+        raise SpecError(f"mwmr sweep needs dask.distributed: pip install \".[sweep]\" ({exc})") from None
 
     from fmus.build import ensure_built
 
