@@ -77,13 +77,15 @@ def _run(args) -> int:
 
 def _output_every(system, interval: float | None) -> int:
     """``--output-interval`` as a whole number of base steps (an error unless it is a multiple of h)."""
+    from .system import base_steps
+
     if interval is None:
         return 1
-    ratio = interval / system.step
-    if not (interval > 0 and abs(ratio - round(ratio)) <= 1e-9 * ratio and round(ratio) >= 1):
+    every = base_steps(interval, system.step)
+    if every is None:
         raise ValueError(f"--output-interval {interval!r} is invalid: must be a positive multiple of the base step "
                          f"h = {system.step!r} s")
-    return int(round(ratio))
+    return every
 
 
 def _keep_every(system, every: int) -> int:
@@ -102,10 +104,10 @@ def _check_disk(system, every: int, out: Path) -> None:
     """Refuse a run whose results.csv would not fit on the output folder's disk."""
     import shutil
 
-    from .system import interface
+    from .system import record_width
 
     n_rows = int(round((system.stop_time - system.start_time) / system.step)) // every + 2
-    width = 1 + sum(sum(v["causality"] == "output" for v in interface(c.fmu).values()) for c in system.components)
+    width = record_width(system)
     need = n_rows * width * CSV_BYTES_PER_VALUE
     probe = next((p for p in [out, *out.resolve().parents] if p.exists()), Path("/"))
     free = shutil.disk_usage(probe).free

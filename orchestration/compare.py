@@ -3,33 +3,35 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 
-from mwmr_blocks.metrics import IN_BAND_FROM_START, NOT_CONVERGED
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
-from .results import write_run
+from .results import SHORT_REASONS, atomic_write_text, write_run
 from .scenarios import PAPER_STOP, resolve
 
 HEADER = ("controller", "metric", "wheel1", "wheel2", "wheel3", "wheel4")
 
 
 def _write_table(path: Path, rows: list[tuple]) -> None:
-    """One row per controller and metric; a value that is not available (NaN) is an empty cell."""
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(HEADER)
-        for controller, metric, values in rows:
-            w.writerow([controller, metric, *(repr(float(v)) if math.isfinite(v) else "" for v in values)])
+    """One row per controller and metric; a value that is not available (NaN) is an empty cell.  Written
+    through a temporary name (atomic)."""
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(HEADER)
+    for controller, metric, values in rows:
+        w.writerow([controller, metric, *(repr(float(v)) if math.isfinite(v) else "" for v in values)])
+    atomic_write_text(path, buf.getvalue())
 
 
 def _value(v: float, reason: str | None = None) -> str:
     if math.isfinite(v):
         return f"{v:.3g}"
-    return {IN_BAND_FROM_START: "in band", NOT_CONVERGED: "not conv."}.get(reason, "n/a")
+    return SHORT_REASONS.get(reason, "n/a")
 
 
 def _md_table(title: str, ours: dict, paper: dict | None, controllers, metric_names, notes: dict | None = None,
@@ -173,7 +175,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
             sub = save_figures(all_figures(runs, g)[2:], out / "figures" / f"follower{i}")  # 3-4 drew them all
             report += [f"- follower {i}: {len(sub)} figures in [figures/follower{i}/](figures/follower{i}/)"]
         report += [""]
-    (out / "report.md").write_text("\n".join(report))
+    atomic_write_text(out / "report.md", "\n".join(report))
     files = ["table3.csv", "table2.csv", "report.md"] + (["figures/"] if figures and runs else [])
     summary = [report[0], report[2], ""] + _md_table("Table 3", t3, paper3, CONTROLLERS, TABLE3_METRICS)[2:]
     summary += [f"{c}: {status_text(s)}" for c, s in statuses.items()]

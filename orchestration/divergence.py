@@ -15,7 +15,9 @@ import math
 
 import numpy as np
 
-from mwmr_blocks.params import MPCParams, RobotParams
+from mwmr_blocks import metrics as M
+from mwmr_blocks.formation import relative_state
+from mwmr_blocks.params import RobotParams
 
 #: Communication points between two checks of the formation and torque bounds (the non-finite check runs at
 #: every one): at h = 0.01 s, every 0.1 s.
@@ -50,7 +52,7 @@ class Monitor:
     """Checks the vector of recorded values (``columns`` order) at each communication point."""
 
     def __init__(self, system, columns: list[str], bounds: Bounds | None = None):
-        from .results import followers
+        from .results import followers, formation_offset
 
         self.bounds = bounds or Bounds()
         self.columns = columns
@@ -60,10 +62,8 @@ class Monitor:
         pose = lambda inst: [index[f"{inst}.{v}"] for v in ("x", "y", "theta")]  # noqa: E731
         self.leader_idx = np.array([pose(f["leader"]) for f in self.chains], dtype=int).reshape(-1, 3)
         self.plant_idx = np.array([pose(f["plant"]) for f in self.chains], dtype=int).reshape(-1, 3)
-        default = MPCParams().offset
         params = {c.name: c.parameters for c in system.components}
-        self.offset = np.array([[params[f["mpc"]].get(f"offset_{j}", default[j - 1]) for j in (1, 2)]
-                                for f in self.chains], dtype=float).reshape(-1, 2)
+        self.offset = np.array([formation_offset(params, f["mpc"]) for f in self.chains], dtype=float).reshape(-1, 2)
         ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.tau1" in index]
         self.tau_idx = np.array([index[f"{f['ctrl']}.tau{w}"] for f in ctrls for w in (1, 2, 3, 4)], dtype=int)
         tau_max = [params[f["plant"]].get("tau_max", RobotParams().tau_max) for f in ctrls for _ in range(4)]
@@ -72,12 +72,9 @@ class Monitor:
         self.error0: np.ndarray | None = None
 
     def _formation_error(self, values: np.ndarray) -> np.ndarray:
-        """Eq. (14): the follower's position in the leader frame, its distance from the desired offset."""
-        lead, fol = values[self.leader_idx], values[self.plant_idx]
-        dx, dy, th = fol[:, 0] - lead[:, 0], fol[:, 1] - lead[:, 1], lead[:, 2]
-        lx = dx * np.cos(th) + dy * np.sin(th)
-        ly = -dx * np.sin(th) + dy * np.cos(th)
-        return np.hypot(lx - self.offset[:, 0], ly - self.offset[:, 1])
+        """Eq. (14): every follower's position in its leader's frame, its distance from the desired offset."""
+        lx, ly, _ = relative_state(values[self.leader_idx].T, values[self.plant_idx].T)  # one column each
+        return M.formation_error(np.column_stack([lx, ly]), self.offset.T)
 
     def start(self, t: float, values: np.ndarray) -> None:
         self.check_finite(t, values)

@@ -32,7 +32,7 @@ from .divergence import Diverged, Monitor
 from .progress import Progress
 from .record import Record, WriterError
 from .results import MetricsAccumulator
-from .system import COUPLINGS, System, SystemError_, interface, validate
+from .system import COUPLINGS, System, SystemError_, interface, record_width, validate
 
 ENGINES = ("fmpy", "direct", "libcosim", "ecos")
 #: libcosim counts time in integer nanoseconds.
@@ -269,8 +269,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     t0, h = system.start_time, system.step
     n_steps = int(round((system.stop_time - t0) / h))
     keep_every = output_every if keep_every is None else keep_every
-    width = 1 + sum(len(interface(c.fmu)) for c in system.components)  # an upper bound of the columns
-    need = 8 * width * (n_steps // keep_every + 2)
+    need = 8 * record_width(system) * (n_steps // keep_every + 2)
     if need > MEMORY_FRACTION * _available_memory():
         raise SystemError_(f"{system.source}: {system.name}: {n_steps} steps would keep {need / 2**30:.1f} GiB in "
                            f"memory; record fewer rows (keep_every, or --output-interval on the command line)")
@@ -279,6 +278,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     if own_archives:
         archives = prepare_archives(system, fmu_dir)
     runtime_cls = FMPyRuntime if engine == "fmpy" else DirectRuntime
+    parameters = {c.name: dict(c.parameters) for c in system.components}
     runtimes = []
     status: dict[str, Any] = {"ok": True, "status": "ok"}
     columns: list[str] = []
@@ -302,10 +302,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                     src_pos.append(offsets[index[conn.src]] + src_rt.outputs.index(conn.src_var))
             wiring.append((np.array(dst_pos, dtype=int), np.array(src_pos, dtype=int)))
         ratios = [int(round(system.component_step(c) / h)) for c in order]
-        parameters = {c.name: dict(c.parameters) for c in system.components}
         acc = MetricsAccumulator(system, columns, parameters)
-        record = Record(columns, every=output_every, keep=True, csv_path=csv_path, accumulator=acc,
-                        keep_every=keep_every)
+        record = Record(columns, every=output_every, csv_path=csv_path, accumulator=acc, keep_every=keep_every)
         monitor = Monitor(system, columns, system.divergence)
         values = np.empty(len(columns))
         inputs = []
@@ -373,9 +371,9 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     status.setdefault("steps_done", max(rows - 1, 0))
     status.setdefault("steps_planned", n_steps)
     result = RunResult(system, engine, columns, record.data if record is not None else np.empty((0, 1)), status,
-                       _time.perf_counter() - start, {c.name: dict(c.parameters) for c in system.components})
+                       _time.perf_counter() - start, parameters)
     result.metrics = acc.result(result.ok) if acc is not None and rows > 1 else None
-    result.csv_path = csv_path if record is not None and record.writer is None and csv_path else None
+    result.csv_path = csv_path if record is not None and record.committed else None
     return result
 
 
@@ -384,8 +382,6 @@ def _external_run(system: System, coupling: str):
     """What a run in an outside master needs: the system with the coupling that master has, the step order,
     each component's outputs, the record's columns, the number of base steps and an empty record."""
     import dataclasses
-
-    from .system import interface
 
     system = dataclasses.replace(system, coupling=coupling)
     order = system.step_order()
@@ -416,7 +412,6 @@ def run_libcosim(system: System, fmu_dir: Path | str | None = None, progress: bo
     from libcosimpy.CosimObserver import CosimObserver
 
     from .ssp import export_ssp
-    from .system import interface
 
     start = _time.perf_counter()
     system, order, outputs, columns, n_steps, data = _external_run(system, "jacobi")
@@ -498,7 +493,6 @@ def run_ecos(system: System, fmu_dir: Path | str | None = None, progress: bool |
     import tempfile
 
     from .ssp import PARAMETER_SET, export_ssp
-    from .system import interface
 
     try:
         from ecospy import EcosSimulation

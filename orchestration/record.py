@@ -3,7 +3,7 @@
 The master hands :meth:`Record.append` the values of every communication point.  Rows are gathered in
 chunks of :data:`CHUNK` rows at full resolution; each full chunk goes to the metrics accumulator (every row:
 the metrics integrate at the communication step), and every ``every``-th row (``--output-interval``) to the
-CSV writer and, when ``keep``, to the in-memory copy.  The CSV writer is a separate process
+CSV writer, and every ``keep_every``-th row to the in-memory copy.  The CSV writer is a separate process
 (``python -m orchestration.csvwriter``) that formats the rows while the simulation goes on, so that writing
 costs the simulation little wall time on a machine with a second core; it writes to a temporary name that
 :meth:`Record.close` renames into place, complete or, after a failure, with the rows recorded so far.
@@ -70,15 +70,14 @@ class CSVWriter:
 class Record:
     """Rows ``[t, values...]`` of a run (see the module docstring)."""
 
-    def __init__(self, columns: list[str], every: int = 1, keep: bool = True, csv_path: Path | None = None,
-                 accumulator=None, keep_every: int | None = None):
+    def __init__(self, columns: list[str], every: int = 1, csv_path: Path | None = None, accumulator=None,
+                 keep_every: int | None = None):
         self.keep_every = every if keep_every is None else keep_every
         for name, v in (("every", every), ("keep_every", self.keep_every)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} = {v!r} is invalid: must be a positive integer")
         self.columns = columns
         self.every = every
-        self.keep = keep
         self.accumulator = accumulator
         self.writer = CSVWriter(csv_path, ["time", *columns]) if csv_path is not None else None
         self._chunk = np.empty((CHUNK, 1 + len(columns)))
@@ -86,6 +85,9 @@ class Record:
         self._k = 0  # communication points seen
         self._kept: list[np.ndarray] = []
         self._last: np.ndarray | None = None  # the last row, recorded at close if not on the grid
+        #: True once results.csv is complete in place (:meth:`close` renamed it)
+        self.committed = False
+        self._error: WriterError | None = None  # the writer's failure, raised by close()
 
     @property
     def rows(self) -> int:
@@ -110,31 +112,44 @@ class Record:
         if self.writer is not None:
             picked = chunk[(-first) % self.every::self.every]
             if len(picked):
-                self.writer.write(picked)
-        if self.keep:
-            picked = chunk[(-first) % self.keep_every::self.keep_every]
-            if len(picked):
-                self._kept.append(picked.copy())
+                self._write(picked)
+        picked = chunk[(-first) % self.keep_every::self.keep_every]
+        if len(picked):
+            self._kept.append(picked.copy())
         self._last = chunk[-1].copy()  # recorded at close unless it is on the grids
         self._n = 0
 
-    def close(self, commit: bool = True) -> None:
-        """Hand on what is left; the last row is recorded even off the output grid.  ``commit``: rename the
-        CSV into place (the partial result of a failed run included)."""
+    def close(self) -> None:
+        """Hand on what is left (the last row is recorded even off the output grids) and rename the CSV into
+        place, the partial result of a failed run included.  If the writer failed (now or during the run), its
+        temporary file is removed and its WriterError raised: the rows kept in memory are all there is."""
         self._flush()
         if self._last is not None:
             last_k = self._k - 1
             if self.writer is not None and last_k % self.every:
-                self.writer.write(self._last[None, :])
-            if self.keep and last_k % self.keep_every:
+                self._write(self._last[None, :])
+            if last_k % self.keep_every:
                 self._kept.append(self._last[None, :])
             self._last = None
         if self.writer is not None:
             writer, self.writer = self.writer, None
-            if commit:
+            try:
                 writer.close()
-            else:
+            except WriterError as exc:
                 writer.abandon()
+                self._error = exc
+            else:
+                self.committed = True
+        if self._error is not None:
+            raise self._error
+
+    def _write(self, rows: np.ndarray) -> None:
+        """Rows to the CSV writer; if it failed, drop it (the run goes on in memory) and keep its error."""
+        try:
+            self.writer.write(rows)
+        except WriterError as exc:
+            self.writer.abandon()
+            self.writer, self._error = None, exc
 
     @property
     def data(self) -> np.ndarray:

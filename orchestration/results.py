@@ -52,9 +52,10 @@ def sampled(result, column: str) -> np.ndarray:
     return np.concatenate([v[1:], v[-1:]])
 
 
-def formation_offset(result, mpc: str) -> tuple[float, float]:
-    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc`` (its parameters or the default)."""
-    given, default = result.parameters.get(mpc, {}), MPCParams().offset
+def formation_offset(parameters: dict, mpc: str) -> tuple[float, float]:
+    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc``: from ``parameters`` (instance ->
+    FMU parameter values), else the default."""
+    given, default = parameters.get(mpc, {}), MPCParams().offset
     return given.get("offset_1", default[0]), given.get("offset_2", default[1])
 
 
@@ -62,7 +63,7 @@ def formation_error(result, f: dict) -> np.ndarray:
     """Distance of (lx, ly) from the desired offset on the sample times ``t_0..t_{N-1}`` (the MPC's measurement
     of (14), shifted onto its sample times by :func:`sampled`)."""
     lx, ly = sampled(result, f"{f['mpc']}.lx")[:-1], sampled(result, f"{f['mpc']}.ly")[:-1]
-    offset = formation_offset(result, f["mpc"])
+    offset = formation_offset(result.parameters, f["mpc"])
     return M.formation_error(np.column_stack([lx, ly]), offset)
 
 
@@ -83,7 +84,6 @@ class MetricsAccumulator:
         self.chains = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.e1_1" in self.index]
         self.parameters = parameters
         self.prev: np.ndarray | None = None
-        self.t0: float | None = None
         self.acc = [self._empty(f) for f in self.chains]
 
     def _cols(self, inst: str, prefix: str, sep: str = "") -> list[int]:
@@ -93,7 +93,7 @@ class MetricsAccumulator:
         a = {"t3": {k: np.zeros(4) for k in M.TABLE3}, "iae": np.zeros(4), "ise": np.zeros(4),
              "last_above": np.full(4, np.nan), "c3_actual": 0.0, "c3_desired": 0.0, "qp_failed": 0,
              "tau_cmd": math.nan, "tau_sat": math.nan, "err_final": math.nan, "err_max": -math.inf,
-             "err_max_after": -math.inf, "pairs": 0}
+             "err_max_after": -math.inf}
         a["cols"] = {"e1": self._cols(f["ctrl"], "e1", "_"), "e2": self._cols(f["ctrl"], "e2", "_"),
                      "f": self._cols(f["plant"], "f"), "f_hat": self._cols(f["ctrl"], "f_hat"),
                      "tau": self._cols(f["ctrl"], "tau"), "tau_sat": self._cols(f["plant"], "tau_sat"),
@@ -101,16 +101,13 @@ class MetricsAccumulator:
         if f["mpc"]:
             a["cols"].update(w_d=self._cols(f["mpc"], "w_d"), lx=self.index[f"{f['mpc']}.lx"],
                              ly=self.index[f"{f['mpc']}.ly"], qp=self.index[f"{f['mpc']}.qp_status"])
-            given, default = self.parameters.get(f["mpc"], {}), MPCParams().offset
-            a["offset"] = (given.get("offset_1", default[0]), given.get("offset_2", default[1]))
+            a["offset"] = formation_offset(self.parameters, f["mpc"])
         return a
 
     def add(self, chunk: np.ndarray) -> None:
         """Take the next rows (in order; the first call's first row is the initial one)."""
         if not len(chunk):
             return
-        if self.t0 is None:
-            self.t0 = float(chunk[0, 0])
         rows = chunk if self.prev is None else np.vstack([self.prev[None, :], chunk])
         self.prev = rows[-1].copy()
         for f, a in zip(self.chains, self.acc):
@@ -119,7 +116,6 @@ class MetricsAccumulator:
             if len(rows) < 2:
                 continue
             t, p, c = rows[:, 0], rows[:-1], rows[1:]
-            a["pairs"] += len(c)
             shifted = lambda idx: np.vstack([c[:, idx], c[-1:, idx]])  # noqa: E731 - sampler values on t_p
             for k, v in M.table3(t, shifted(cols["e1"]), shifted(cols["e2"])).items():
                 a["t3"][k] += v
@@ -176,6 +172,9 @@ class MetricsAccumulator:
         return out
 
 
+#: How a table cell names a convergence time that is not defined (the reason goes beside the table).
+SHORT_REASONS = {M.IN_BAND_FROM_START: "in band", M.NOT_CONVERGED: "not conv."}
+
 #: Units of the per-wheel metrics (e1 in rad/s, e2 in rad, f in rad/s^2, integrated over s).
 METRIC_UNITS = {"IAVE": "rad", "ISVE": "rad^2/s", "IAAE": "rad s", "ISAE": "rad^2 s",
                 "convergence_time": "s", "IAE": "rad/s", "ISE": "rad^2/s^3"}
@@ -197,7 +196,7 @@ def summary_lines(metrics: dict) -> list[str]:
         lines.append(f"  {'metric':<17}{'unit':<11}" + "".join(f"{'wheel ' + str(w):>11}" for w in WHEELS))
         rows = [(k, f["table3"][k], None) for k in f["table3"]]
         rows += [(k, f["table2"][k], na.get(f"table2.{k}")) for k in f["table2"]]
-        short = {M.IN_BAND_FROM_START: "in band", M.NOT_CONVERGED: "not conv."}
+        short = SHORT_REASONS
         for key, values, reasons in rows:
             cells = []
             for w, v in enumerate(values):

@@ -55,6 +55,20 @@ DEFAULT_ORDER = ("FormationMPC", "WheelController", "MecanumPlant", "MecanumLead
 STEP_RTOL = 1e-9
 
 
+def base_steps(duration: float, h: float) -> int | None:
+    """``duration`` as a whole number (>= 1) of base steps ``h``, or None when it is not one (to
+    :data:`STEP_RTOL`)."""
+    ratio = duration / h
+    if not (ratio > 0 and abs(ratio - round(ratio)) <= STEP_RTOL * ratio and round(ratio) >= 1):
+        return None
+    return int(round(ratio))
+
+
+def record_width(system: "System") -> int:
+    """The columns of a run's record: time and every output of every component."""
+    return 1 + sum(sum(v["causality"] == "output" for v in interface(c.fmu).values()) for c in system.components)
+
+
 class SystemError_(ValueError):
     """An invalid system description; the message names the source, the entry and the problem."""
 
@@ -216,8 +230,7 @@ def validate(system: System) -> None:
         step = system.component_step(c)
         if not (isinstance(step, (int, float)) and step > 0):
             _fail(system, f"{entry}.step", f"{step!r} must be a positive number")
-        ratio = step / system.step
-        if abs(ratio - round(ratio)) > STEP_RTOL * ratio or round(ratio) < 1:
+        if base_steps(step, system.step) is None:
             _fail(system, f"{entry}.step", f"{step!r} is not a whole multiple of the base step {system.step!r}")
     if system.order is not None:
         if sorted(system.order) != sorted(names):

@@ -133,3 +133,31 @@ def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fm
     info = json.loads((out / "run.json").read_text())
     rows = (out / "results.csv").read_text().splitlines()
     assert len(rows) == 2 + info["status"]["steps_done"]
+
+
+def test_a_failed_csv_writer_loses_no_row_and_says_so(tmp_path, monkeypatch):
+    """The results.csv writer process dies during a run: the run goes on in memory, ends `failed` naming
+    results.csv, leaves no temporary file, and write_run writes results.csv from the rows kept in memory."""
+    import numpy as np
+
+    from orchestration import record as R
+    from orchestration.master import run
+    from orchestration.results import write_run
+    from orchestration.scenarios import paper
+
+    original = R.CSVWriter.write
+
+    def dying(self, rows):
+        self.proc.kill()
+        self.proc.wait()
+        return original(self, rows)
+
+    monkeypatch.setattr(R.CSVWriter, "write", dying)
+    out = tmp_path / "o"
+    out.mkdir()
+    r = run(paper().with_overrides(stop_time=15.0), engine="direct", progress=False, csv_path=out / "results.csv")
+    assert r.status["status"] == "failed" and r.status["component"] == "results.csv", r.status
+    assert r.csv_path is None and len(r.data) == 1501 and list(out.iterdir()) == []
+    write_run(r, out, figures=False)
+    rows = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(rows[:, 0], r.data[:, 0])
