@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import ast
 import hashlib
-import importlib
 import json
 import os
 import re
@@ -89,12 +88,6 @@ def default_fmu_dir() -> Path:
 def resolve_fmu_dir(fmu_dir: Path | str | None) -> Path:
     """``fmu_dir`` as a Path, or :func:`default_fmu_dir` when it is None."""
     return default_fmu_dir() if fmu_dir is None else Path(fmu_dir)
-
-
-def slave_class(name: str):
-    if name not in FMU_NAMES:
-        raise ValueError(f"FMU name {name!r} is invalid: must be one of {', '.join(FMU_NAMES)}")
-    return getattr(importlib.import_module(f"fmus.{name}"), name)
 
 
 def complete_model_description(xml_text: bytes | str, model: Model) -> str:

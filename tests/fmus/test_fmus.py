@@ -11,7 +11,8 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from fmus import FMU_NAMES
-from fmus.build import is_stale, private_package, slave_class, source_hash
+from fmus.build import is_stale, private_package, source_hash
+from fmus.models import model
 from orchestration.fmu import ComponentError
 
 # (FMU, non-default parameters, step size, how to build the equivalent block)
@@ -29,7 +30,7 @@ from ..helpers import EXCLUDED  # noqa: E402 - wall-clock time: the one output t
 
 def block_for(fmu, params):
     """The block the FMU wraps, built from the same parameters by the FMU class itself."""
-    return slave_class(fmu).block_from_values(params)
+    return model(fmu).block_from_values(params)
 
 
 def input_sequence(block, n, seed):
