@@ -66,8 +66,12 @@ class BlockSlave(Fmi2Slave):
         self._vars = interface(self.MODEL.name)
         self._params = {v.name: v.parameter for v in self._vars.values() if v.parameter is not None}
         self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
-        self._in: dict[str, float] = {name: 0.0 for name in self.BLOCK.inputs}
-        self._out: dict[str, float] = {name: 0.0 for name in self.BLOCK.outputs}
+        # inputs and outputs as lists in the block's order (``step_values`` reads and returns them so)
+        self._in_names, self._out_names = self.BLOCK.inputs, self.BLOCK.outputs
+        self._in: list[float] = [0.0] * len(self._in_names)
+        self._out: list[float] = [0.0] * len(self._out_names)
+        self._in_index = {n: i for i, n in enumerate(self._in_names)}
+        self._out_index = {n: i for i, n in enumerate(self._out_names)}
         self._block: Block | None = None
         self._state = None
         self._built_from: dict | None = None
@@ -76,15 +80,18 @@ class BlockSlave(Fmi2Slave):
         self._start_time = 0.0
         self._in_init = False
         self._register()
-        # value reference -> (which dict, key) of every Real, for the fast paths of get_real/set_real
+        # value reference -> (0 parameter | 1 input | 2 output, name or list index) of every Real, for the fast
+        # paths of get_real/set_real
+        keys = {"parameter": lambda n: n, "input": self._in_index.__getitem__, "output": self._out_index.__getitem__}
         sources = {"parameter": 0, "input": 1, "output": 2}
-        self._real_src = {vr: (sources[v.causality.name], v.name) for vr, v in self.vars.items() if isinstance(v, Real)}
+        self._real_src = {vr: (sources[v.causality.name], keys[v.causality.name](v.name))
+                          for vr, v in self.vars.items() if isinstance(v, Real)}
         self._real_dst = {vr: src for vr, src in self._real_src.items() if src[0] < 2}
         # the value references of all inputs and of all Real outputs, in order: the master's batched calls
         self._input_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.input]
         self._output_vrs = [vr for vr, v in self.vars.items()
                             if v.causality == Fmi2Causality.output and isinstance(v, Real)]
-        self._real_outputs = [n for n in self.BLOCK.outputs if n not in INTEGER_SIGNALS]
+        self._real_outputs = [i for i, n in enumerate(self._out_names) if n not in INTEGER_SIGNALS]
 
     # -- errors reach the host ----------------------------------------------------------------------
     def _find_logger_flag(self, address):
@@ -126,23 +133,25 @@ class BlockSlave(Fmi2Slave):
             elif v.causality == "input":
                 self.register_variable(Real(v.name, causality=Fmi2Causality.input,
                                             variability=Fmi2Variability.continuous, description=v.description,
-                                            getter=(lambda n=v.name: self._in[n]),
-                                            setter=(lambda x, n=v.name: self._set_input(n, x))))
+                                            getter=(lambda i=self._in_index[v.name]: self._in[i]),
+                                            setter=(lambda x, i=self._in_index[v.name]: self._set_input(i, x))))
             elif v.kind == "integer":
                 self.register_variable(Integer(v.name, causality=Fmi2Causality.output,
                                                variability=Fmi2Variability.discrete, initial=Fmi2Initial.calculated,
-                                               description=v.description, getter=(lambda n=v.name: int(self._out[n]))))
+                                               description=v.description,
+                                               getter=(lambda i=self._out_index[v.name]: int(self._out[i]))))
             else:
                 self.register_variable(Real(v.name, causality=Fmi2Causality.output,
                                             variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
-                                            description=v.description, getter=(lambda n=v.name: self._out[n])))
+                                            description=v.description,
+                                            getter=(lambda i=self._out_index[v.name]: self._out[i])))
 
     def _set_param(self, name: str, value: Any) -> None:
         # stored as given; validated (with its range) when initialisation ends
         self._values[name] = value
 
-    def _set_input(self, name: str, value: float) -> None:
-        self._in[name] = value
+    def _set_input(self, index: int, value: float) -> None:
+        self._in[index] = value
 
     # -- parameters -> block -----------------------------------------------------------------------
     @classmethod
@@ -169,7 +178,7 @@ class BlockSlave(Fmi2Slave):
         not (yet) valid leaves them as they are; it is reported when initialisation ends."""
         try:
             self._ensure_block()
-            self._out.update(self._block.initial_outputs(self._block.initial_state(), self._start_time))
+            self._out = self._output_list(self._block.initial_outputs(self._block.initial_state(), self._start_time))
         except Exception:
             pass
 
@@ -178,7 +187,7 @@ class BlockSlave(Fmi2Slave):
         try:
             self._ensure_block()
             self._state = self._block.initial_state()
-            self._out = dict(self._block.initial_outputs(self._state, self._start_time))
+            self._out = self._output_list(self._block.initial_outputs(self._state, self._start_time))
         except Exception as exc:  # an invalid parameter: initialisation fails (see the module docstring)
             self._failed = True
             self._initialized = False
@@ -194,7 +203,7 @@ class BlockSlave(Fmi2Slave):
                      f"(call fmi2ExitInitializationMode first)", Fmi2Status.error)
             return False
         try:  # the block checks its inputs: a NaN or infinite one is a ValueError that names it
-            state, out = self._block.step(current_time, self._state, self._in, step_size)
+            state, out, note = self._block.step_values(current_time, self._state, self._in, step_size)
         except ValueError as exc:
             self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} refused: {exc}",
                      Fmi2Status.error)
@@ -205,11 +214,12 @@ class BlockSlave(Fmi2Slave):
             self.log(traceback.format_exc(), Fmi2Status.error, category="logAll")
             return False
         self._state, self._out = state, out
-        self._after_step(current_time, out)
+        if note is not None:  # the block's diagnostic (a failed QP and its fallback, say)
+            self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
         return True
 
-    def _after_step(self, current_time: float, out: dict) -> None:
-        """Hook for warnings after a successful step (the MPC logs a failed QP)."""
+    def _output_list(self, outputs: dict) -> list[float]:
+        return [outputs[n] for n in self._out_names]
 
     def terminate(self) -> None:
         self._initialized = False
@@ -219,8 +229,8 @@ class BlockSlave(Fmi2Slave):
         return {
             "version": STATE_VERSION,
             "values": dict(self._values),
-            "inputs": dict(self._in),
-            "outputs": dict(self._out),
+            "inputs": dict(zip(self._in_names, self._in)),
+            "outputs": dict(zip(self._out_names, self._out)),
             "initialized": self._initialized,
             "failed": self._failed,
             "start_time": self._start_time,
@@ -238,8 +248,8 @@ class BlockSlave(Fmi2Slave):
             if not isinstance(state, dict) or state.get("version") != STATE_VERSION:
                 raise ValueError(f"state version {state.get('version')!r}, expected {STATE_VERSION}")
             self._values = dict(state["values"])
-            self._in = dict(state["inputs"])
-            self._out = dict(state["outputs"])
+            self._in = [float(state["inputs"][n]) for n in self._in_names]
+            self._out = [float(state["outputs"][n]) for n in self._out_names]
             self._initialized = bool(state["initialized"])
             self._failed = bool(state["failed"])
             self._start_time = float(state["start_time"])
@@ -272,7 +282,7 @@ class BlockSlave(Fmi2Slave):
             self._preview_initial_outputs()
         if vrs == self._output_vrs:  # all Real outputs, in the block's order
             out = self._out
-            return [out[n] for n in self._real_outputs]
+            return [out[i] for i in self._real_outputs]
         try:
             dicts = (self._values, self._in, self._out)
             return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
@@ -294,7 +304,7 @@ class BlockSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         if vrs == self._input_vrs:  # all inputs at once
-            self._in.update(zip(self.BLOCK.inputs, values))
+            self._in = list(values)
             return
         try:
             targets = [self._real_dst[vr] for vr in vrs]

@@ -5,24 +5,26 @@ Every law computes an acceleration command ``a`` and the block applies the commo
 ``tau = M_n a + H_n w`` of (42), (45), (46) with the *nominal* robot, so no law repeats it.
 
 The block is sampled: at each call (time t) it reads ``w_d``, ``w_d_dot`` and ``w``, computes the torque,
-holds it over ``[t, t + dt)`` and advances its internal states (ESO, integrals, adaptive gains) by one
-forward Euler step of ``dt``.  The outputs returned are those computed at t.
+holds it over ``[t, t + dt)`` and advances its internal states (ESO, integrals, adaptive gains) by forward
+Euler sub-steps of ``dt``.  The outputs returned are those computed at t.  The arithmetic is per wheel on
+floats (every gain matrix of the paper is a multiple of the identity but ``M_n``).
 """
 
 from __future__ import annotations
 
 import math
-
-from typing import Mapping
+from typing import Sequence
 
 import numpy as np
 
-from .block import Block, State, names, vector
-from .dynamics import N_WHEELS, friction_matrix, mass_matrix, saturate
+from .block import Sampler, State, StepOut, names
+from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows
 from .params import ControllerParams, ESOParams, RobotParams
 from .plant import WHEELS
 from .registry import CONTROL_LAWS
 from .mpc import W_D, W_D_DOT
+
+Vec = list[float]
 
 TAU = names("tau", 4)
 F_HAT = names("f_hat", 4)
@@ -31,9 +33,14 @@ E1 = names("e1_", 4)
 E2 = names("e2_", 4)
 
 
-def sig(e: np.ndarray, power: float) -> np.ndarray:
-    """``sig^a(e) = |e|^a sgn(e)`` of Eq. (46), elementwise."""
-    return np.abs(e) ** power * np.sign(e)
+def sig(e: float, power: float) -> float:
+    """``sig^a(e) = |e|^a sgn(e)`` of Eq. (46)."""
+    return math.copysign(abs(e) ** power, e) if e else 0.0
+
+
+def sgn(x: float) -> float:
+    """``sgn`` of Eq. (45) (zero at zero)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
 
 
 class ESO:
@@ -47,24 +54,31 @@ class ESO:
         M_inv = np.linalg.inv(mass_matrix(robot))
         self.M_inv = M_inv
         self.M_inv_H = M_inv @ friction_matrix(robot)
+        self._M_inv, self._M_inv_H = rows(M_inv), rows(self.M_inv_H)
 
     def error_matrix(self) -> np.ndarray:
         """``A_tilde`` of Eq. (33); Hurwitz for the adopted gains."""
         I = np.eye(N_WHEELS)
         return np.block([[-self.M_inv_H - self.params.kz1 * I, I], [-self.params.kz2 * I, np.zeros((4, 4))]])
 
-    def derivative(self, w_hat: np.ndarray, f_hat: np.ndarray, w: np.ndarray, tau: np.ndarray):
-        """Right-hand side of (32) for ``(w_hat, f_hat)``; ``tau`` is the commanded torque, saturated here."""
-        w_err = w - w_hat
-        w_hat_dot = (-self.M_inv_H @ w_hat + f_hat + self.M_inv @ saturate(tau, self.robot.tau_max)
-                     + self.params.kz1 * w_err)
-        f_hat_dot = self.params.kz2 * w_err
-        return w_hat_dot, f_hat_dot
+    def drive(self, tau: Vec) -> Vec:
+        """``M^-1 sat(tau)`` of (32) for the commanded torque ``tau`` (saturated here)."""
+        tau_max = self.robot.tau_max
+        return matvec4(self._M_inv, [min(max(x, -tau_max), tau_max) for x in tau])
+
+    def derivative(self, w_hat: Vec, f_hat: Vec, w: Vec, drive: Vec) -> tuple[Vec, Vec]:
+        """Right-hand side of (32) for ``(w_hat, f_hat)``; ``drive`` is :meth:`drive` of the held torque."""
+        kz1, kz2 = self.params.kz1, self.params.kz2
+        w_err = [a - b for a, b in zip(w, w_hat)]
+        friction = matvec4(self._M_inv_H, w_hat)
+        w_hat_dot = [-h + f + d + kz1 * e for h, f, d, e in zip(friction, f_hat, drive, w_err)]
+        return w_hat_dot, [kz2 * e for e in w_err]
 
 
 class ControlLaw:
-    """A law fills ``command`` (acceleration command, sliding variable, disturbance estimate) and ``advance``
-    (its own states' Euler update).  ``e2 = int e1`` is kept by the block for every law."""
+    """A law gives ``command`` (acceleration command, sliding variable, disturbance estimate, per wheel) and
+    ``advance`` (its own states' forward-Euler update over ``dt``).  ``e2 = int e1`` is kept by the block for
+    every law.  Law states are lists of floats here and numpy arrays in the block's state."""
 
     def __init__(self, params: ControllerParams):
         self.params = params
@@ -72,10 +86,14 @@ class ControlLaw:
     def initial_state(self) -> State:
         return {}
 
-    def command(self, state: State, e1, e2, w, w_d_dot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def command(self, state: dict, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec]:
         raise NotImplementedError  # pragma: no cover - interface
 
-    def advance(self, state: State, e1, s, w, tau, dt) -> State:
+    def prepare(self, tau: Vec) -> object:
+        """What ``advance`` needs of the held torque, computed once per call (the ESO's drive)."""
+        return None
+
+    def advance(self, state: dict, e1: Vec, s: Vec, w: Vec, held: object, dt: float) -> dict:
         return {}
 
 
@@ -99,28 +117,34 @@ class ESOASMC(ControlLaw):
             "k3": np.full(N_WHEELS, g.k3_0),
         }
 
-    def _surface(self, s):
+    def _s_delta(self, s: float) -> tuple[float, float]:
+        """``(sat(s/chi), s - chi sat(s/chi))`` of (39)."""
         chi = self.params.asmc.chi
-        sat_s = np.clip(s / chi, -1.0, 1.0)
+        sat_s = min(max(s / chi, -1.0), 1.0)
         return sat_s, s - chi * sat_s
 
-    def command(self, state, e1, e2, w, w_d_dot):
-        g = self.params.asmc
-        s = e1 + g.K1 * e2
-        sat_s, s_delta = self._surface(s)
+    def command(self, state, e1, e2, w_d_dot):
+        K1 = self.params.asmc.K1
+        s = [a + K1 * b for a, b in zip(e1, e2)]  # (38)
         f_hat = state["f_hat"]
-        a = g.K1 * e1 + w_d_dot + state["k2"] * sat_s + state["k3"] * s_delta - f_hat
+        a = []
+        for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state["k2"], state["k3"], f_hat):
+            sat_s, s_delta = self._s_delta(si)
+            a.append(K1 * e + wdd + k2 * sat_s + k3 * s_delta - fh)  # (42)
         return a, s, f_hat
 
-    def advance(self, state, e1, s, w, tau, dt):
+    def prepare(self, tau):
+        return self.eso.drive(tau)
+
+    def advance(self, state, e1, s, w, held, dt):
         g = self.params.asmc
-        _, s_delta = self._surface(s)
-        w_hat_dot, f_hat_dot = self.eso.derivative(state["w_hat"], state["f_hat"], w, tau)
+        s_delta = [self._s_delta(si)[1] for si in s]
+        w_hat_dot, f_hat_dot = self.eso.derivative(state["w_hat"], state["f_hat"], w, held)
         return {
-            "w_hat": state["w_hat"] + dt * w_hat_dot,
-            "f_hat": state["f_hat"] + dt * f_hat_dot,
-            "k2": state["k2"] + dt * g.upsilon * np.abs(s_delta),
-            "k3": state["k3"] + dt * g.zeta * s_delta**2,
+            "w_hat": [x + dt * d for x, d in zip(state["w_hat"], w_hat_dot)],
+            "f_hat": [x + dt * d for x, d in zip(state["f_hat"], f_hat_dot)],
+            "k2": [k + dt * g.upsilon * abs(sd) for k, sd in zip(state["k2"], s_delta)],  # (40)
+            "k3": [k + dt * g.zeta * sd**2 for k, sd in zip(state["k3"], s_delta)],
         }
 
 
@@ -128,11 +152,11 @@ class SMC(ControlLaw):
     """Conventional SMC, Eq. (45): ``s = e1 + K1 e2``, ``a = K1 e1 + w_d_dot + K2 sgn(s) + K3 s``;
     no disturbance estimate (``f_hat = 0``)."""
 
-    def command(self, state, e1, e2, w, w_d_dot):
+    def command(self, state, e1, e2, w_d_dot):
         g = self.params.smc
-        s = e1 + g.K1 * e2
-        a = g.K1 * e1 + w_d_dot + g.K2 * np.sign(s) + g.K3 * s
-        return a, s, np.zeros(N_WHEELS)
+        s = [a + g.K1 * b for a, b in zip(e1, e2)]
+        a = [g.K1 * e + wdd + g.K2 * sgn(si) + g.K3 * si for e, si, wdd in zip(e1, s, w_d_dot)]
+        return a, s, [0.0] * N_WHEELS
 
 
 class RATSMC(ControlLaw):
@@ -143,23 +167,23 @@ class RATSMC(ControlLaw):
     def initial_state(self) -> State:
         return {"sigma_int": np.zeros(N_WHEELS), "f_hat": np.zeros(N_WHEELS)}
 
-    def _terminal(self, e1):
+    def _terminal(self, e1: Vec) -> Vec:
         g = self.params.ratsmc
-        return g.c1 * sig(e1, g.sigma1) + g.c2 * sig(e1, g.sigma2)
+        return [g.c1 * sig(e, g.sigma1) + g.c2 * sig(e, g.sigma2) for e in e1]
 
-    def command(self, state, e1, e2, w, w_d_dot):
+    def command(self, state, e1, e2, w_d_dot):
         g = self.params.ratsmc
-        terminal = self._terminal(e1)
-        s = e1 + state["sigma_int"]
+        s = [e + i for e, i in zip(e1, state["sigma_int"])]
         f_hat = state["f_hat"]
-        a = g.K2 * sig(s, g.nu) + g.K3 * s + w_d_dot + terminal - f_hat
+        a = [g.K2 * sig(si, g.nu) + g.K3 * si + wdd + term - fh
+             for si, wdd, term, fh in zip(s, w_d_dot, self._terminal(e1), f_hat)]
         return a, s, f_hat
 
-    def advance(self, state, e1, s, w, tau, dt):
+    def advance(self, state, e1, s, w, held, dt):
         g = self.params.ratsmc
         return {
-            "sigma_int": state["sigma_int"] + dt * self._terminal(e1),
-            "f_hat": state["f_hat"] + dt * g.varsigma1 * s,
+            "sigma_int": [i + dt * term for i, term in zip(state["sigma_int"], self._terminal(e1))],
+            "f_hat": [f + dt * g.varsigma1 * si for f, si in zip(state["f_hat"], s)],
         }
 
 
@@ -170,7 +194,7 @@ if tuple(LAWS) != CONTROL_LAWS:  # pragma: no cover - a law added in one place o
 SUBSTEP_RTOL = 1e-9
 
 
-class WheelController(Block):
+class WheelController(Sampler):
     """The dynamics controller of one robot: inputs ``w_d1..4``, ``w_d_dot1..4``, ``w1..4``; outputs the
     commanded torque ``tau1..4`` (unsaturated; the plant saturates), ``f_hat1..4``, ``s1..4``,
     ``e1_1..4 = w_d - w`` and ``e2_1..4 = int e1`` (37), all computed at the call time and held."""
@@ -183,29 +207,28 @@ class WheelController(Block):
         self.law: ControlLaw = LAWS[self.params.controller](self.params)
         self.M = mass_matrix(self.params.robot)
         self.H = friction_matrix(self.params.robot)
+        self._M = rows(self.M)
+        self._lam = float(self.params.robot.lam)  # H_n = lambda I (9)
 
-    def initial_state(self) -> State:
-        state = {"e2": np.zeros(N_WHEELS), "held": np.zeros(len(self.outputs))}
+    def initial_sampler_state(self) -> State:
+        state = {"e2": np.zeros(N_WHEELS)}
         state.update(self.law.initial_state())
         return state
 
-    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
-        return dict(zip(self.outputs, state["held"].tolist()))
-
-    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
-        self._check_step(inputs, dt)
-        w_d, w_d_dot, w = vector(inputs, W_D), vector(inputs, W_D_DOT), vector(inputs, WHEELS)
-        e1, e2 = w_d - w, state["e2"]
-        a, s, f_hat = self.law.command(state, e1, e2, w, w_d_dot)
-        tau = self.M @ a + self.H @ w
-        held = np.concatenate((tau, f_hat, s, e1, e2))  # in the order of self.outputs
-        out = dict(zip(self.outputs, held.tolist()))
+    def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+        w_d, w_d_dot, w = u[0:4], u[4:8], u[8:12]
+        e1 = [a - b for a, b in zip(w_d, w)]  # (37)
+        law_state = {k: v.tolist() for k, v in state.items() if k != "held"}
+        e2 = law_state["e2"]
+        a, s, f_hat = self.law.command(law_state, e1, e2, w_d_dot)
+        tau = [ma + self._lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
+        values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
         n = max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
         h = dt / n
-        law_state = state
+        held = self.law.prepare(tau)
         for _ in range(n):
-            law_state = self.law.advance(law_state, e1, s, w, tau, h)
-        new = {"e2": e2 + dt * e1, "held": held}
-        new.update(law_state)
-        return new, out
+            law_state.update(self.law.advance(law_state, e1, s, w, held, h))
+        new = {k: np.array(v) for k, v in law_state.items()}
+        new["e2"] = np.array([b + dt * a for a, b in zip(e1, e2)])
+        return new, values, None

@@ -1,9 +1,13 @@
-"""Wheel dynamics (7)-(11), (29)-(30), disturbances and fixed-step integrators."""
+"""Wheel dynamics (7)-(11), (29)-(30), disturbances and fixed-step integrators.
+
+The matrices are built once with numpy (:func:`mass_matrix`, :func:`friction_matrix`); the per-step arithmetic
+works on plain floats (:func:`matvec`, the integrators), see :mod:`mwmr_blocks.block`.
+"""
 
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -11,6 +15,8 @@ from .params import DisturbanceParams, RobotParams
 
 #: Number of wheels of a Mecanum robot.
 N_WHEELS = 4
+
+Matrix = tuple[tuple[float, ...], ...]
 
 
 def mass_matrix(robot: RobotParams) -> np.ndarray:
@@ -38,71 +44,74 @@ def friction_matrix(robot: RobotParams) -> np.ndarray:
     return robot.lam * np.eye(N_WHEELS)
 
 
-def saturate(tau: np.ndarray, tau_max: float) -> np.ndarray:
+def rows(matrix: np.ndarray) -> Matrix:
+    """A matrix as a tuple of rows of Python floats (for :func:`matvec4`)."""
+    return tuple(tuple(r) for r in np.asarray(matrix, dtype=float).tolist())
+
+
+def matvec4(m: Matrix, v: Sequence[float]) -> list[float]:
+    """``m @ v`` on floats for a matrix of four columns (a wheel vector ``v``; rows of :func:`rows`)."""
+    v1, v2, v3, v4 = v
+    return [a * v1 + b * v2 + c * v3 + d * v4 for a, b, c, d in m]
+
+
+def saturate(tau: Sequence[float], tau_max: float) -> list[float]:
     """sat(tau) of Eq. (30): each torque clipped to ``[-tau_max, tau_max]``."""
-    return np.minimum(np.maximum(tau, -tau_max), tau_max)
-
-
-class WheelModel:
-    """Right-hand side of Eq. (29): ``w_dot = M^-1 sat(tau) - M^-1 H w + f_dis(t)``.
-
-    The matrices are those of the *true* robot given here, which may differ from the controllers'
-    nominal ones (the paper's dM, dH)."""
-
-    def __init__(self, robot: RobotParams):
-        self.robot = robot
-        self.M = mass_matrix(robot)
-        self.M_inv = np.linalg.inv(self.M)
-        self.M_inv_H = self.M_inv @ friction_matrix(robot)
+    return [min(max(x, -tau_max), tau_max) for x in tau]
 
 
 class Disturbance:
-    """The total disturbance f_dis(t) of Eq. (29) (rad/s^2), see :class:`DisturbanceParams`."""
+    """The total disturbance f_dis(t) of Eq. (29) (rad/s^2), see :class:`DisturbanceParams`: ``paper``
+    ``A [-sin(w t), sin(w t), -cos(w t), cos(w t)]``, ``sinusoid`` ``a_i sin(w t + phi_i) + c_i``, ``none``."""
 
     def __init__(self, params: DisturbanceParams):
         self.params = params
-        self._amplitudes = np.asarray(params.amplitudes, dtype=float)
-        self._phases = np.asarray(params.phases, dtype=float)
-        self._offsets = np.asarray(params.offsets, dtype=float)
+        self._terms = tuple(zip(*(tuple(map(float, v)) for v in (params.amplitudes, params.phases, params.offsets))))
 
-    def __call__(self, t: float) -> np.ndarray:
+    def __call__(self, t: float) -> list[float]:
         p = self.params
-        if p.kind == "none":
-            return np.zeros(N_WHEELS)
         if p.kind == "paper":
             s, c = p.amplitude * math.sin(p.omega * t), p.amplitude * math.cos(p.omega * t)
-            return np.array([-s, s, -c, c])
-        return self._amplitudes * np.sin(p.omega * t + self._phases) + self._offsets
+            return [-s, s, -c, c]
+        if p.kind == "none":
+            return [0.0] * N_WHEELS
+        wt = p.omega * t
+        return [a * math.sin(wt + phi) + c for a, phi, c in self._terms]
 
 
-Rhs = Callable[[float, np.ndarray], np.ndarray]
+Rhs = Callable[[float, list], list]
 
 
-def euler_step(f: Rhs, t: float, x: np.ndarray, h: float) -> np.ndarray:
+def euler_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
     """One forward Euler step."""
-    return x + h * f(t, x)
+    return [xi + h * ki for xi, ki in zip(x, f(t, x))]
 
 
-def rk4_step(f: Rhs, t: float, x: np.ndarray, h: float) -> np.ndarray:
+def rk4_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
     """One classical fourth-order Runge-Kutta step."""
+    hh = 0.5 * h
     k1 = f(t, x)
-    k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
-    k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
-    k4 = f(t + h, x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    k2 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k1)])
+    k3 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k2)])
+    k4 = f(t + h, [xi + h * ki for xi, ki in zip(x, k3)])
+    h6 = h / 6.0
+    return [xi + h6 * (a + 2.0 * b + 2.0 * c + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
 
 
 STEPPERS = {"euler": euler_step, "rk4": rk4_step}
 
 
-def integrate(f: Rhs, t: float, x: np.ndarray, dt: float, method: str, substeps: int = 1) -> np.ndarray:
-    """Advance ``x`` from ``t`` to ``t + dt`` with ``substeps`` equal fixed steps of ``method``.
+def integrate(f: Rhs, t: float, x: Sequence[float], dt: float, method: str, substeps: int = 1) -> list[float]:
+    """Advance ``x`` (floats) from ``t`` to ``t + dt`` with ``substeps`` equal fixed steps of ``method``.
 
     Sub-step times are ``t + i * dt / substeps`` (computed, never accumulated)."""
     try:
         stepper = STEPPERS[method]
     except KeyError:
         raise ValueError(f"method = {method!r} is invalid: must be one of {', '.join(STEPPERS)}") from None
+    x = list(x)
+    if substeps == 1:
+        return stepper(f, t, x, dt)
     h = dt / substeps
     for i in range(substeps):
         x = stepper(f, t + i * h, x, h)

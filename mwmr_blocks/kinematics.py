@@ -42,12 +42,11 @@ def jacobian_pinv(robot: RobotParams) -> np.ndarray:
     return _WHEEL_SIGNS * np.array([1.0, 1.0, robot.L + robot.l]) / robot.R
 
 
-
-def world_velocity(theta: float, body_velocity) -> np.ndarray:
-    """Eq. (4): ``[x_dot, y_dot, theta_dot] = Rot(theta) v``."""
-    vx, vy, omega = np.asarray(body_velocity, dtype=float).tolist()
+def world_velocity(theta: float, body_velocity) -> list[float]:
+    """Eq. (4): ``[x_dot, y_dot, theta_dot] = Rot(theta) v`` (floats)."""
+    vx, vy, omega = body_velocity
     c, s = math.cos(theta), math.sin(theta)
-    return np.array([c * vx - s * vy, s * vx + c * vy, omega])
+    return [c * vx - s * vy, s * vx + c * vy, omega]
 
 
 def constraint_residual(q_dot: np.ndarray) -> np.ndarray:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from .block import Block, State, names, scatter, vector
+from .block import Sampler, State, StepOut, names
+from .dynamics import rows
 from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
@@ -62,94 +63,72 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
                       **_constant_data(params, n_followers))
 
 
-class FormationMPC(Block):
+class FormationMPC(Sampler):
     """One follower's MPC, sampled every ``Ts``.
 
     It samples at its first call and every ``Ts`` after (``dt`` must divide ``Ts``; between two samples a call
     holds the outputs, so a host that steps every component at one rate ``h = Ts / r`` runs it unchanged: state
-    ``countdown``).  At a sample (time t) it measures ``x = [lx, ly, theta_e]`` by (14), solves
-    the QP (24) with the model (16)-(18) of the leader's body velocity, applies the first increment
-    ``u(k) = u(k-1) + du(k)`` and holds, until the next call, the desired wheel speeds
-    ``w_d = J+ (v_l + u)`` and ``w_d_dot = (w_d(k) - w_d(k-1)) / Ts`` (adopted; ``zero`` optional).
+    ``countdown``, see :class:`~mwmr_blocks.block.Sampler`).  At a sample (time t) it measures
+    ``x = [lx, ly, theta_e]`` by (14), solves the QP (24) with the model (16)-(18) of the leader's body velocity,
+    applies the first increment ``u(k) = u(k-1) + du(k)`` and holds, until the next call, the desired wheel
+    speeds ``w_d = J+ (v_l + u)`` and ``w_d_dot = (w_d(k) - w_d(k-1)) / Ts`` (adopted; ``zero`` optional).
 
     State: ``u_prev`` = u(k-1), ``w_d_prev``, ``has_prev`` and the QP warm start ``primal``/``dual``.
-    A failed QP uses the fallback du = 0 and reports ``qp_status = 2`` (see :mod:`mwmr_blocks.qp`).
-    ``qp_solve_time`` is wall-clock time, the only output that is not a function of the state.
+    A failed QP uses the fallback du = 0, reports ``qp_status = 2`` (see :mod:`mwmr_blocks.qp`) and returns
+    the solver's reason as the step's note.  ``qp_solve_time`` is wall-clock time, the only output that is
+    not a function of the state.
     """
 
     inputs = LEADER_POSE + LEADER_VELOCITY + FOLLOWER_POSE
     outputs = W_D + W_D_DOT + U + DU + FORMATION + QP_INFO
 
-    #: Relative tolerance on ``Ts / dt`` being a whole number.
-    DT_RTOL = 1e-9
-
     def __init__(self, params: MPCParams | None = None, robot: RobotParams | None = None,
                  backend: QPBackend | None = None):
         self.params = params or MPCParams()
+        self.period = self.params.Ts
         self.robot = robot or RobotParams()
         self.backend = backend or backend_from_params(self.params)
         self.J_pinv = jacobian_pinv(self.robot)
-        self.last_result: QPResult | None = None
+        self._J_pinv = rows(self.J_pinv)
 
-    def initial_state(self) -> State:
+    def initial_sampler_state(self) -> State:
         return {
             "u_prev": np.zeros(3),
-            "countdown": np.array(0.0),
             "w_d_prev": np.zeros(4),
             "has_prev": np.array(0.0),
             "primal": np.zeros(0),
             "dual": np.zeros(0),
-            "held": np.zeros(len(self.outputs)),
         }
 
-    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
-        return dict(zip(self.outputs, state["held"].tolist()))
+    def _wheel_speeds(self, v: Sequence[float]) -> list[float]:
+        """``J+ v`` of (2) on floats."""
+        v1, v2, v3 = v
+        return [a * v1 + b * v2 + c * v3 for a, b, c in self._J_pinv]
 
-    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
-        self._check_step(inputs, dt)
-        Ts = self.params.Ts
-        ratio = Ts / dt
-        r = round(ratio)
-        if r < 1 or not math.isclose(ratio, r, rel_tol=self.DT_RTOL):
-            raise ValueError(f"step size dt = {dt!r} is invalid: it must divide the sampling period Ts = {Ts!r} s "
-                             f"(Ts / dt a whole number)")
-        if state["countdown"] > 0:  # between two samples: hold
-            held = {**state, "countdown": np.array(float(state["countdown"]) - 1.0)}
-            return held, dict(zip(self.outputs, state["held"].tolist()))
-        v_l = vector(inputs, LEADER_VELOCITY)
-        x = relative_state(vector(inputs, LEADER_POSE), vector(inputs, FOLLOWER_POSE))
-        problem = build_problem(self.params, x, state["u_prev"], v_l)
+    def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+        leader_pose, v_l, follower_pose = u[0:3], u[3:6], u[6:9]
+        x = relative_state(leader_pose, follower_pose)  # (14)
+        u_prev = state["u_prev"]
+        problem = build_problem(self.params, x, u_prev, np.array(v_l))
         result = self.backend.solve(problem, state["primal"], state["dual"])
-        self.last_result = result
-        du = result.du[:3]
-        u = state["u_prev"] + du
-        w_d = self.J_pinv @ (v_l + u)
+        du = result.du[:3].tolist()
+        u_k = [a + b for a, b in zip(u_prev.tolist(), du)]
+        w_d = self._wheel_speeds([a + b for a, b in zip(v_l, u_k)])
         w_d_dot = self._wd_dot(w_d, state, v_l)
-        out: dict = {}
-        scatter(out, W_D, w_d)
-        scatter(out, W_D_DOT, w_d_dot)
-        scatter(out, U, u)
-        scatter(out, DU, du)
-        scatter(out, FORMATION, x)
-        out["qp_status"] = float(result.status)
-        out["qp_iterations"] = float(result.iterations)
-        out["qp_solve_time"] = float(result.solve_time)
+        values = [*w_d, *w_d_dot, *u_k, *du, *x.tolist(),
+                  float(result.status), float(result.iterations), float(result.solve_time)]
         # a failed solve does not seed the next warm start
-        primal = result.primal if result.ok else np.zeros(0)
-        dual = result.dual if result.ok else np.zeros(0)
         new = {
-            "countdown": np.array(float(r - 1)),
-            "u_prev": u,
-            "w_d_prev": w_d,
+            "u_prev": np.array(u_k),
+            "w_d_prev": np.array(w_d),
             "has_prev": np.array(1.0),
-            "primal": np.asarray(primal, dtype=float),
-            "dual": np.asarray(dual, dtype=float),
-            "held": np.array([out[k] for k in self.outputs]),
+            "primal": result.primal if result.ok else np.zeros(0),
+            "dual": result.dual if result.ok else np.zeros(0),
         }
-        return new, out
+        note = None if result.ok else f"QP failed at t = {t!r} ({result.status_text}); fallback du = 0 (u(k-1) held)"
+        return new, values, note
 
-
-    def _wd_dot(self, w_d: np.ndarray, state: State, v_l: np.ndarray) -> np.ndarray:
+    def _wd_dot(self, w_d: list[float], state: State, v_l: Sequence[float]) -> list[float]:
         """The desired wheel acceleration held over the coming period (PAPER.md section 3, adopted).
 
         ``backward``: ``(w_d(k) - w_d(k-1)) / Ts``.  At the first sample ``w_d(-1)`` is the one the increment
@@ -157,14 +136,14 @@ class FormationMPC(Block):
         ``wd_dot_first = "zero"``, which gives zero there.  ``wd_dot = "zero"`` gives zero always."""
         p = self.params
         if p.wd_dot == "zero":
-            return np.zeros(4)
+            return [0.0] * 4
         if state["has_prev"] > 0:
-            w_d_prev = state["w_d_prev"]
+            w_d_prev = state["w_d_prev"].tolist()
         elif p.wd_dot_first == "backward":
-            w_d_prev = self.J_pinv @ (v_l + state["u_prev"])
+            w_d_prev = self._wheel_speeds([a + b for a, b in zip(v_l, state["u_prev"].tolist())])
         else:
-            return np.zeros(4)
-        return (w_d - w_d_prev) / p.Ts
+            return [0.0] * 4
+        return [(a - b) / p.Ts for a, b in zip(w_d, w_d_prev)]
 
 
 class StackedFormationMPC:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Mapping
+import math
+from typing import Sequence
 
 import numpy as np
 
-from .block import Block, State, names, vector
-from .dynamics import Disturbance, WheelModel, integrate, saturate
-from .kinematics import jacobian, world_velocity
+from .block import Block, State, StepOut, names
+from .dynamics import Disturbance, integrate, mass_matrix, matvec4, rows, saturate
+from .kinematics import jacobian
 from .params import DisturbanceParams, PlantParams, RobotParams
 
 POSE = ("x", "y", "theta")
@@ -43,17 +44,21 @@ class Plant(Block):
         self.robot = robot or RobotParams()
         self.params = params or PlantParams()
         self.disturbance = Disturbance(disturbance or DisturbanceParams())
-        self.model = WheelModel(self.robot)
-        self.J = jacobian(self.robot)
+        M_inv = np.linalg.inv(mass_matrix(self.robot))
+        self._M_inv = rows(M_inv)
+        self._M_inv_H = rows(M_inv * self.robot.lam)  # M^-1 H with H = lambda I (9)
+        self._J = rows(jacobian(self.robot))
 
-    def _derivative(self, t: float, z: np.ndarray, drive: np.ndarray) -> np.ndarray:
+    def derivative(self, t: float, z: Sequence[float], drive: Sequence[float]) -> list[float]:
         """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29), with the torque term
         ``drive = M^-1 sat(tau)`` (constant over a step) given."""
-        w = z[3:]
-        out = np.empty(7)
-        out[:3] = world_velocity(z[2], self.J @ w)  # Eq. (4): Rot(theta) J w
-        out[3:] = drive - self.model.M_inv_H @ w + self.disturbance(t)  # Eq. (29)
-        return out
+        theta, w = z[2], z[3:]
+        vx, vy, omega = matvec4(self._J, w)  # Eq. (1): v = J w
+        c, s = math.cos(theta), math.sin(theta)
+        friction = matvec4(self._M_inv_H, w)
+        f_dis = self.disturbance(t)
+        return [c * vx - s * vy, s * vx + c * vy, omega,  # Eq. (4): Rot(theta) v
+                *[d - h + f for d, h, f in zip(drive, friction, f_dis)]]  # Eq. (29)
 
     def initial_state(self) -> State:
         p = self.params
@@ -62,18 +67,16 @@ class Plant(Block):
             "tau_sat": np.zeros(4),
         }
 
-    def _outputs(self, t: float, z: np.ndarray, tau_sat: np.ndarray) -> dict:
-        values = np.concatenate((z[:3], self.J @ z[3:], z[3:], self.disturbance(t), tau_sat))
-        return dict(zip(self.outputs, values.tolist()))
+    def _outputs(self, t: float, z: Sequence[float], tau_sat: Sequence[float]) -> list[float]:
+        w = z[3:]
+        return [*z[:3], *matvec4(self._J, w), *w, *self.disturbance(t), *tau_sat]
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
-        return self._outputs(t, state["z"], state["tau_sat"])
+        return dict(zip(self.outputs, self._outputs(t, state["z"].tolist(), state["tau_sat"].tolist())))
 
-    def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
-        self._check_step(inputs, dt)
-        tau_sat = saturate(vector(inputs, TORQUES), self.robot.tau_max)
-        drive = self.model.M_inv @ tau_sat
-        z = integrate(lambda s, z: self._derivative(s, z, drive), t, state["z"], dt,
+    def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+        tau_sat = saturate(u, self.robot.tau_max)  # Eq. (30), held over the step
+        drive = matvec4(self._M_inv, tau_sat)
+        z = integrate(lambda s, z: self.derivative(s, z, drive), t, state["z"].tolist(), dt,
                       self.params.method, self.params.substeps)
-        new = {"z": z, "tau_sat": tau_sat}
-        return new, self._outputs(t + dt, z, tau_sat)
+        return {"z": np.array(z), "tau_sat": np.array(tau_sat)}, self._outputs(t + dt, z, tau_sat), None

@@ -90,15 +90,18 @@ class QPResult:
 
 # ------------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=64)
-def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Constant arrays of the condensed form for one shape (cached, read-only): the repeat indices of
-    per-step state and input vectors over the horizon, and T."""
+    per-step state and input vectors over the horizon, T, and the power-count matrix ``C`` with
+    ``C[j Np + m, i] = 1`` for ``i <= j - m``, so that block (j, m) of Phi is ``sum_i C[j Np + m, i] A^i B``."""
     rep_x = np.tile(np.arange(nx), Np)
     rep_u = np.tile(np.arange(nu), Np)
     T = np.kron(np.tril(np.ones((Np, Np))), np.eye(nu))
-    for a in (rep_x, rep_u, T):
+    j, m, i = np.meshgrid(np.arange(Np), np.arange(Np), np.arange(Np), indexing="ij")
+    counts = (i <= j - m).astype(float).reshape(Np * Np, Np)
+    for a in (rep_x, rep_u, T, counts):
         a.setflags(write=False)
-    return rep_x, rep_u, T
+    return rep_x, rep_u, T, counts
 
 
 def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -106,19 +109,18 @@ def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
     ``X = [x(k+1); ...; x(k+Np)]`` and ``dU = [du(k); ...; du(k+Np-1)]``.
 
     With ``G_r = sum_{i=0..r} A^i B``: block (j, m) of Phi is ``G_{j-m}`` for ``m <= j`` (zero above), and
-    ``x_free(k+r+1) = A^(r+1) x0 + G_r u(k-1)`` is the response to ``dU = 0`` (input held at ``u(k-1)``)."""
+    ``x_free(k+r+1) = A^(r+1) x0 + G_r u(k-1)`` is the response to ``dU = 0`` (input held at ``u(k-1)``).
+    The powers ``A^0..A^Np`` are the only per-step products; Phi is one product of them with the constant
+    power-count matrix of :func:`_layout` (a few numpy calls whatever Np, see BENCHMARKS.md)."""
     A, B, Np, nx, nu = problem.A_d, problem.B_d, problem.Np, problem.nx, problem.nu
-    Phi = np.zeros((Np * nx, Np * nu))
-    x_free = np.empty(Np * nx)
-    G, power_B, x = B.copy(), B, problem.x0
+    counts = _layout(nx, nu, Np)[3]
+    powers = np.empty((Np + 1, nx, nx))
+    powers[0] = np.eye(nx)
     for r in range(Np):
-        if r:
-            power_B = A @ power_B
-            G += power_B
-        x = A @ x
-        x_free[r * nx:(r + 1) * nx] = x + G @ problem.u_prev
-        for j in range(r, Np):  # the r-th sub-diagonal of blocks
-            Phi[j * nx:(j + 1) * nx, (j - r) * nu:(j - r + 1) * nu] = G
+        np.matmul(A, powers[r], out=powers[r + 1])
+    sums = (counts @ powers[:Np].reshape(Np, nx * nx)).reshape(Np, Np, nx, nx)  # (j, m): sum_{i <= j-m} A^i
+    Phi = (sums @ B).transpose(0, 2, 1, 3).reshape(Np * nx, Np * nu)
+    x_free = (powers[1:] @ problem.x0).reshape(-1) + Phi[:, :nu] @ problem.u_prev
     return x_free, Phi
 
 
@@ -132,7 +134,7 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     Returns ``(Y, gamma, x_free, Phi)``."""
     x_free, Phi = prediction(problem)
-    rep_x, rep_u, _ = _layout(problem.nx, problem.nu, problem.Np)
+    rep_x, rep_u = _layout(problem.nx, problem.nu, problem.Np)[:2]
     QPhi = problem.q[rep_x][:, None] * Phi
     Y = Phi.T @ QPhi
     Y.flat[::Y.shape[0] + 1] += problem.p[rep_u]  # + Pbar on the diagonal
@@ -145,7 +147,7 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
 def inequality_rows(problem: MPCProblem, x_free: np.ndarray, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Constraints (20) other than the increment box, as two-sided rows ``lo <= C dU <= hi``:
     input bounds through T, then state bounds through Phi (rows kept only when state bounds exist)."""
-    rep_x, rep_u, T = _layout(problem.nx, problem.nu, problem.Np)
+    rep_x, rep_u, T = _layout(problem.nx, problem.nu, problem.Np)[:3]
     u_prev = problem.u_prev[rep_u]
     u_max = problem.u_max[rep_u]
     if not problem.has_state_bounds:

@@ -103,10 +103,10 @@ class DirectRuntime:
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
         try:
-            self.state, out = self.block.step(t, self.state, dict(zip(self.inputs, inputs.tolist())), h)
+            self.state, out, note = self.block.step_values(t, self.state, inputs.tolist(), h)
         except Exception as exc:
             raise StepFailure(self.name, "step", t, str(exc)) from None
-        return np.array([out[n] for n in self.outputs])
+        return np.array(out)
 
     def close(self) -> None:
         pass

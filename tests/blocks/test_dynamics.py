@@ -6,7 +6,7 @@ from scipy.linalg import expm
 
 from mwmr_blocks import DisturbanceParams, ESOParams, RobotParams
 from mwmr_blocks.controllers import ESO
-from mwmr_blocks.dynamics import Disturbance, WheelModel, friction_matrix, integrate, mass_matrix, saturate
+from mwmr_blocks.dynamics import Disturbance, friction_matrix, integrate, mass_matrix, matvec4, rows, saturate
 
 ROBOT = RobotParams()
 
@@ -54,7 +54,7 @@ def test_paper_disturbance_profile():
     d = Disturbance(DisturbanceParams())
     t = 3.0
     np.testing.assert_allclose(d(t), [-np.sin(0.6), np.sin(0.6), -np.cos(0.6), np.cos(0.6)], atol=1e-15)
-    assert not Disturbance(DisturbanceParams(kind="none"))(t).any()
+    assert not any(Disturbance(DisturbanceParams(kind="none"))(t))
     s = Disturbance(DisturbanceParams(kind="sinusoid", omega=2.0, amplitudes=(1, 2, 3, 4),
                                       phases=(0, 0.5, 1, 1.5), offsets=(0.1, 0, 0, 0)))
     np.testing.assert_allclose(s(t)[1], 2 * np.sin(6.5), atol=1e-15)
@@ -73,13 +73,14 @@ def _exact_wheels(t, w0, tau, robot):
 def test_integrator_order(method, order):
     # a stiffer robot (small inertias) so that the error is well above round-off
     robot = RobotParams(Iw=0.05, m=30.0, Iz=20.0, lam=0.5)
-    model = WheelModel(robot)
-    tau = np.array([3.0, -2.0, 1.0, 0.5])
-    w0 = np.array([1.0, 0.0, -1.0, 2.0])
+    M_inv = np.linalg.inv(mass_matrix(robot))
+    drive, M_inv_H = matvec4(rows(M_inv), [3.0, -2.0, 1.0, 0.5]), rows(M_inv @ friction_matrix(robot))
+    w0 = [1.0, 0.0, -1.0, 2.0]
     T = 0.5
-    exact = _exact_wheels(T, w0, tau, robot)
-    f = lambda t, w: model.M_inv @ tau - model.M_inv_H @ w  # noqa: E731 - Eq. (29), |tau| below tau_max
-    errors = [np.abs(integrate(f, 0.0, w0, T, method, n) - exact).max() for n in (32, 64, 128, 256)]
+    exact = _exact_wheels(T, np.array(w0), np.array([3.0, -2.0, 1.0, 0.5]), robot)
+    # Eq. (29) with |tau| below tau_max, on floats as the plant integrates it
+    f = lambda t, w: [d - h for d, h in zip(drive, matvec4(M_inv_H, w))]  # noqa: E731
+    errors = [np.abs(np.array(integrate(f, 0.0, w0, T, method, n)) - exact).max() for n in (32, 64, 128, 256)]
     assert min(errors) > 1e3 * np.finfo(float).eps, "errors must stay well above round-off"
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     np.testing.assert_allclose(ratios, 2.0**order, rtol=0.1)
