@@ -40,7 +40,7 @@ def backend_from_params(params: MPCParams) -> QPBackend:
 
 
 @functools.lru_cache(maxsize=32)
-def _constant_data(params: MPCParams, n_followers: int) -> dict[str, np.ndarray]:
+def constant_data(params: MPCParams, n_followers: int) -> dict[str, np.ndarray]:
     """The parts of the QP data that depend on the parameters only (cached; read-only arrays)."""
     tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
     n = NX * n_followers
@@ -52,15 +52,18 @@ def _constant_data(params: MPCParams, n_followers: int) -> dict[str, np.ndarray]
 
 
 def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_velocity: np.ndarray,
-                  n_followers: int = 1) -> MPCProblem:
+                  n_followers: int = 1, constants: dict[str, np.ndarray] | None = None) -> MPCProblem:
     """The QP data of Eqs. (18)-(23) at one instant for ``n_followers`` stacked followers (17):
-    ``A_d = I + Ts A(k)`` with A of (16) frozen at the leader's current body velocity, ``B_d = Ts I``."""
+    ``A_d = I + Ts A(k)`` with A of (16) frozen at the leader's current body velocity, ``B_d = Ts I``.
+    ``constants``: :func:`constant_data` of ``params`` and ``n_followers``, when the caller holds it."""
+    if constants is None:
+        constants = constant_data(params, n_followers)
     if n_followers == 1:
         A_d = np.eye(NX) + params.Ts * linear_model(leader_velocity)
     else:
         A_d = discretize(stacked_linear_model(leader_velocity, n_followers), params.Ts)[0]
     return MPCProblem(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,
-                      **_constant_data(params, n_followers))
+                      **constants)
 
 
 class FormationMPC(Sampler):
@@ -90,6 +93,14 @@ class FormationMPC(Sampler):
         self.backend = backend or backend_from_params(self.params)
         self.J_pinv = jacobian_pinv(self.robot)
         self._J_pinv = rows(self.J_pinv)
+        self.constants = constant_data(self.params, 1)  # the QP data that depend on the parameters only
+
+    def solve_qp(self, x: np.ndarray, u_prev: np.ndarray, v_l: Sequence[float], primal: np.ndarray,
+                 dual: np.ndarray) -> QPResult:
+        """The QP (24) of one sample: the data of (18)-(23) for the formation state ``x``, ``u(k-1)`` and the
+        leader's body velocity, solved by the back end warm-started from ``primal``/``dual``."""
+        return self.backend.solve(build_problem(self.params, x, u_prev, np.array(v_l), constants=self.constants),
+                                  primal, dual)
 
     def initial_sampler_state(self) -> State:
         return {
@@ -109,8 +120,7 @@ class FormationMPC(Sampler):
         leader_pose, v_l, follower_pose = u[0:3], u[3:6], u[6:9]
         x = relative_state(leader_pose, follower_pose)  # (14)
         u_prev = state["u_prev"]
-        problem = build_problem(self.params, x, u_prev, np.array(v_l))
-        result = self.backend.solve(problem, state["primal"], state["dual"])
+        result = self.solve_qp(x, u_prev, v_l, state["primal"], state["dual"])
         du = result.du[:3].tolist()
         u_k = [a + b for a, b in zip(u_prev.tolist(), du)]
         w_d = self._wheel_speeds([a + b for a, b in zip(v_l, u_k)])

@@ -431,8 +431,9 @@ class CVXPYBackend(QPBackend):
 
 class DAQPBackend(QPBackend):
     """DAQP, a dual active-set solver for small dense QPs (optional dependency ``daqp``), on the condensed
-    QP (24): the increment box as simple bounds, the input (and state) bounds as general rows.  Exact up to
-    its tolerances and deterministic; it needs no warm start."""
+    QP (24): the increment box as simple bounds, the input (and state) bounds as general rows.  A
+    ``daqp.Model`` is set up once per problem shape and updated at every solve; every solve starts from
+    an empty active set (``sense`` reset), so its answer depends only on its arguments."""
 
     name = "daqp"
 
@@ -441,20 +442,38 @@ class DAQPBackend(QPBackend):
             import daqp
         except ImportError:
             raise ValueError("qp = 'daqp' needs the optional package daqp (pip install daqp)") from None
-        self._solve = daqp.solve
+        self._daqp = daqp
         self.primal_tol = primal_tol
+        self._model = None
+        self._key = None
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
         start = time.perf_counter()
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
-        du_max = np.tile(problem.du_max, problem.Np)
+        du_max = problem.du_max[_layout(problem.nx, problem.nu, problem.Np)[1]]
         upper = np.minimum(np.concatenate([du_max, hi]), _BIG)
         lower = np.maximum(np.concatenate([-du_max, lo]), -_BIG)
+        key = (Y.shape, C.shape)
         try:
-            x, _, exitflag, info = self._solve(np.ascontiguousarray(Y), gamma, np.array(C, order="C"), upper, lower,
-                                               primal_tol=self.primal_tol)
+            if self._model is None or key != self._key:
+                self._model = self._daqp.Model()
+                self._model.settings = {"primal_tol": self.primal_tol}
+                self._sense = np.zeros(upper.shape[0], dtype=np.int32)
+                flag = self._model.setup(Y, gamma, np.array(C, order="C"), upper, lower, self._sense)
+                flag = flag[0] if isinstance(flag, tuple) else flag
+                if flag < 0:
+                    self._model = None
+                    return fallback(problem, f"daqp: setup exitflag {flag}", 0, time.perf_counter() - start)
+                self._key = key
+            else:
+                self._sense.fill(0)  # a cold active set (DAQP may have written its last one here)
+                # the constraint matrix [T] (or [T; Phi]) is constant without state bounds
+                self._model.update(H=Y, f=gamma, A=np.array(C, order="C") if problem.has_state_bounds else None, bupper=upper,
+                                   blower=lower, sense=self._sense)
+            x, _, exitflag, info = self._model.solve()
         except Exception as exc:  # the solver's own error: report, never raise
+            self._model = None
             return fallback(problem, f"daqp: {exc}", 0, time.perf_counter() - start)
         elapsed = time.perf_counter() - start
         iters = int(info.get("iterations", 0)) if isinstance(info, dict) else 0

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mwmr_blocks.mpc import build_problem
+from mwmr_blocks.mpc import FormationMPC, build_problem, constant_data
 from mwmr_blocks.params import MPCParams
 
 #: Back ends measured; ``cvxpy-osqp`` and ``cvxpy-clarabel`` are the cvxpy reference with either solver.
@@ -84,7 +84,9 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
         out[name] = {}
         for n in sizes:
             pert = rng.normal(scale=0.01, size=(n, 3))
-            stacked_b, single_b = make_backend(name), make_backend(name)
+            stacked_b = make_backend(name)
+            single = FormationMPC(params, backend=make_backend(name))  # one follower's QP as the block solves it
+            constants = constant_data(params, n)
             t_stacked, t_sep = [], []
             warm_s = (np.zeros(0), np.zeros(0))
             warm = [(np.zeros(0), np.zeros(0))] * n
@@ -93,12 +95,12 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
                 xs = (x[None, :] + pert).reshape(-1)
                 us = np.tile(u_prev, n)
                 t0 = time.perf_counter()
-                res = stacked_b.solve(build_problem(params, xs, us, v_l, n), *warm_s)
+                res = stacked_b.solve(build_problem(params, xs, us, v_l, n, constants), *warm_s)
                 t_stacked.append(time.perf_counter() - t0)
                 warm_s = (res.primal, res.dual)
                 t0 = time.perf_counter()
                 for i in range(n):
-                    res = single_b.solve(build_problem(params, xs[3 * i:3 * i + 3], u_prev, v_l), *warm[i])
+                    res = single.solve_qp(xs[3 * i:3 * i + 3], u_prev, v_l, *warm[i])
                     warm[i] = (res.primal, res.dual)
                 t_sep.append(time.perf_counter() - t0)
             out[name][str(n)] = {**_stats(t_stacked), "separate": _stats(t_sep)}
