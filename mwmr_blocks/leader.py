@@ -8,7 +8,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .block import Block, State, StepOut
-from .dynamics import integrate, matvec4, rows
+from .dynamics import integrate, rows
 from .kinematics import jacobian, jacobian_pinv, world_velocity
 from .params import LeaderParams, RobotParams
 from .plant import BODY_VELOCITY, POSE, WHEELS

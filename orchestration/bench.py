@@ -24,6 +24,12 @@ SIZES = (1, 4, 16, 64)
 QUICK_SIZES = (1, 4)
 SCALING = (1, 2, 4, 8, 16, 32)
 QUICK_SCALING = (1, 2, 4)
+#: Followers of the real-time benchmark (formation scenario, h = 0.01 s, both engines side by side).
+FOLLOWERS = (1, 8, 32, 64, 128)
+QUICK_FOLLOWERS = (1, 8)
+#: Simulated time of each followers run, s.
+FOLLOWERS_STOP = 5.0
+QUICK_FOLLOWERS_STOP = 0.5
 #: Simulated time of each scaling run, s (the full paper scenario is 80 s).
 SCALING_STOP = 10.0
 QUICK_SCALING_STOP = 1.0
@@ -122,12 +128,14 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     archives = prepare_archives(system, fmu_dir)
     try:
         walls = {"fmpy": [], "direct": []}
+        loops = {"fmpy": [], "direct": []}
         for _ in range(repeats):
             for engine in ("fmpy", "direct"):
                 r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
                 if not r.ok:
                     raise RuntimeError(f"benchmark run failed: {r.status}")
                 walls[engine].append(r.wall_time)
+                loops[engine].append(r.loop_time)
                 if engine == "direct":
                     qp_time = float(np.sum(r["mpc1.qp_solve_time"][1::10]))
     finally:
@@ -136,6 +144,9 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
     sim = system.stop_time - system.start_time
     return {
+        "component_steps": component_steps(system),
+        "fmpy_loop_s": float(np.median(loops["fmpy"])),
+        "direct_loop_s": float(np.median(loops["direct"])),
         "repeats": repeats,
         "fmpy_wall_s_all": walls["fmpy"],
         "direct_wall_s_all": walls["direct"],
@@ -151,6 +162,46 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
             "block_math_and_master": direct_wall - qp_time,
         },
     }
+
+
+def component_steps(system) -> int:
+    """Component steps of a run of ``system``: each component steps every ``r``-th base step."""
+    n_steps = int(round((system.stop_time - system.start_time) / system.step))
+    return sum(n_steps // int(round(system.component_step(c) / system.step)) for c in system.components)
+
+
+def fmi_overhead_us(paper: dict) -> float:
+    """What the FMU engine adds per component step over the direct engine, microseconds: the difference of
+    the two stepping loops' medians over the component steps (the same blocks compute in both)."""
+    return (paper["fmpy_loop_s"] - paper["direct_loop_s"]) / paper["component_steps"] * 1e6
+
+
+def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=None) -> dict:
+    """The formation scenario (h = 0.01 s) with n followers through both engines, side by side: the real-time
+    factor of the stepping loop (simulated time / loop wall time; loading and initialising n x 3 + 1
+    components is reported apart as ``setup_s``)."""
+    from .master import prepare_archives, run
+    from .scenarios import formation
+
+    out: dict = {}
+    archives = prepare_archives(formation(1), fmu_dir)
+    try:
+        for n in ns:
+            system = formation(n).with_overrides(stop_time=stop_time)
+            entry: dict = {"rtf": {}, "loop_s": {}, "setup_s": {}}
+            for engine in ("fmpy", "direct"):
+                r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False,
+                        keep_every=int(round(stop_time / system.step)))
+                if not r.ok:
+                    raise RuntimeError(f"followers run n={n} ({engine}) failed: {r.status}")
+                entry["rtf"][engine] = stop_time / r.loop_time
+                entry["loop_s"][engine] = r.loop_time
+                entry["setup_s"][engine] = r.wall_time - r.loop_time
+            out[str(n)] = entry
+    finally:
+        for a in archives.values():
+            a.cleanup()
+    return out
 
 
 def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir=None) -> dict:
@@ -200,10 +251,13 @@ def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
     paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir, repeats=1 if quick else PAPER_REPEATS)
     scaling, fit = bench_scaling(QUICK_SCALING if quick else SCALING, QUICK_SCALING_STOP if quick else SCALING_STOP,
                                  fmu_dir)
+    followers = bench_followers(QUICK_FOLLOWERS if quick else FOLLOWERS,
+                                QUICK_FOLLOWERS_STOP if quick else FOLLOWERS_STOP, fmu_dir)
     seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
     mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
-    return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper, "scaling": scaling,
-            "scaling_fit": fit}
+    return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper,
+            "fmi_overhead_us_per_component_step": fmi_overhead_us(paper), "followers": followers,
+            "scaling": scaling, "scaling_fit": fit}
 
 
 def format_table(res: dict) -> str:
@@ -217,8 +271,15 @@ def format_table(res: dict) -> str:
     lines += ["", f"paper scenario ({p['simulated_s']:g} s simulated): fmpy {p['fmpy_wall_s']:.2f} s, direct "
               f"{p['direct_wall_s']:.2f} s, ratio {p['ratio']:.2f}, real-time factor {p['rtf']:.1f} (direct "
               f"{p['rtf_direct']:.1f})",
-              "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()), "",
-              "scaling (formation, FMU engine): n -> wall per simulated second"]
+              "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()),
+              f"  FMI overhead: {res['fmi_overhead_us_per_component_step']:.2f} us per component step "
+              f"({p['component_steps']} component steps; stepping loops fmpy {p['fmpy_loop_s']:.3f} s, direct "
+              f"{p['direct_loop_s']:.3f} s)", "",
+              "followers (formation, h = 0.01 s): n -> real-time factor of the stepping loop, fmpy / direct"]
+    for n, s in res["followers"].items():
+        lines.append(f"  {n:>3s}: {s['rtf']['fmpy']:8.2f} / {s['rtf']['direct']:8.2f}   (setup {s['setup_s']['fmpy']:.1f} s"
+                     f" / {s['setup_s']['direct']:.1f} s)")
+    lines += ["", "scaling (formation, FMU engine): n -> wall per simulated second"]
     for n, s in res["scaling"].items():
         lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")
     f = res["scaling_fit"]

@@ -68,9 +68,7 @@ def _run(args) -> int:
         print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
         return interrupt.exit_code(signal.Signals[s["signal"]])
     if not result.ok:
-        where = f"{s.get('component')}: {s.get('call')} at t = {s.get('time')}: " if s["status"] == "failed" else ""
-        print(f"mwmr run: {s['status'].upper()}: {where}{s.get('message')} (partial results in {out})",
-              file=sys.stderr)
+        print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
     return 0
 

@@ -150,7 +150,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
                "max applied torque | constraint (3) on w_d | QP failures | run status |", "|---|---|---|---|---|---|---|"]
     for c in CONTROLLERS:
         m = metrics.get(c)
-        st = status_text(statuses.get(c, {}))
+        st = str(statuses[c]) if c in statuses else "not run"
         if m:
             after = m["formation_error_max_after_20s_m"]
             after = f"{after:.3g} m" if math.isfinite(after) else "n/a (" + m["not_available"].get(
@@ -178,11 +178,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
     atomic_write_text(out / "report.md", "\n".join(report))
     files = ["table3.csv", "table2.csv", "report.md"] + (["figures/"] if figures and runs else [])
     summary = [report[0], report[2], ""] + _md_table("Table 3", t3, paper3, CONTROLLERS, TABLE3_METRICS)[2:]
-    summary += [f"{c}: {status_text(s)}" for c, s in statuses.items()]
+    summary += [f"{c}: {s}" for c, s in statuses.items()]
     summary += [f"wrote {out} ({', '.join(files)}; one folder per run)"]
     return {"summary": summary, "metrics": metrics, "metrics_wd_dot_first_zero": zero_metrics, "statuses": statuses,
             "comparable": comparable, "ok": all(s.get("ok") for s in statuses.values())}
-
-
-def status_text(s: dict) -> str:
-    return "ok" if s.get("ok") else f"FAILED: {s.get('component')} {s.get('call')} t={s.get('time')}: {s.get('message')}"

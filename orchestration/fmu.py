@@ -222,6 +222,7 @@ class FMUComponent:
         from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
 
         dll = self.slave.dll
+        self._c = self.slave.component
         self._f_set, self._f_get, self._f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
         self._f_get_int = dll.fmi2GetInteger
         self._n_int = len(int_vrs)
@@ -242,19 +243,33 @@ class FMUComponent:
         self._raise_if_logged_error(call, seen)
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
-        """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers."""
-        c = self.slave.component
+        """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers.  Every
+        status is checked; a message the FMU logged during the three calls is read once, after them (an error
+        logged with an OK status fails the step, naming fmi2DoStep)."""
+        c = self._c
         self.time = t
         seen = self._n_logged
         if self._n_in:
             self._in_np[:] = inputs
-            self._status("fmi2SetReal", self._f_set(c, self._in_vr, self._n_in, self._in_val), seen)
-        self._status("fmi2DoStep", self._f_step(c, t, h, 1), seen)
-        self._status("fmi2GetReal", self._f_get(c, self._out_vr, self._n_out, self._out_val), seen)
+            status = self._f_set(c, self._in_vr, self._n_in, self._in_val)
+            if status > 1:
+                self._status("fmi2SetReal", status, seen)
+        status = self._f_step(c, t, h, 1)
+        if status > 1:
+            self._status("fmi2DoStep", status, seen)
+        status = self._f_get(c, self._out_vr, self._n_out, self._out_val)
+        if status > 1:
+            self._status("fmi2GetReal", status, seen)
         if self._n_int:
-            self._status("fmi2GetInteger", self._f_get_int(c, self._int_vr, self._n_int, self._int_val), seen)
-            return np.concatenate((self._out_np, self._int_np))
-        return self._out_np.copy()
+            status = self._f_get_int(c, self._int_vr, self._n_int, self._int_val)
+            if status > 1:
+                self._status("fmi2GetInteger", status, seen)
+            out = np.concatenate((self._out_np, self._int_np))
+        else:
+            out = self._out_np.copy()
+        if self._n_logged != seen:
+            self._raise_if_logged_error("fmi2DoStep", seen)
+        return out
 
     # -- state ----------------------------------------------------------------------------------------
     def get_state(self):

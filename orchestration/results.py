@@ -23,6 +23,8 @@ import numpy as np
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD, MPCParams
 
+from .engines.base import RunStatus
+
 #: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
 SETTLING_TIME = 20.0
 WHEELS = (1, 2, 3, 4)
@@ -239,6 +241,8 @@ def versions() -> dict:
 def _json_safe(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
+    if hasattr(obj, "as_dict"):  # a RunStatus
+        obj = obj.as_dict()
     if isinstance(obj, dict):
         return {k: _json_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -309,7 +313,7 @@ def load_run(out_dir: Path | str):
             from None
     if header[0] != "time" or data.shape[1] != len(header):
         raise RunFilesError(f"{out / 'results.csv'}: {len(header)} columns in the header, rows of {data.shape[1]}")
-    return RunResult(system, info.get("engine", "?"), header[1:], data, info.get("status", {}),
+    return RunResult(system, info.get("engine", "?"), header[1:], data, RunStatus.from_dict(info.get("status", {})),
                      info.get("wall_time_s", math.nan), info.get("parameters", {}))
 
 
@@ -328,7 +332,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
                {"followers": [], "complete": False, "not_available": "the run recorded no step: no metric"})
     metrics["success"] = bool(result.ok)
     if not result.ok:
-        metrics["reason"] = f"{result.status.get('status', 'failed')}: {result.status.get('message')}"
+        metrics["reason"] = f"{result.status['status']}: {result.status['message']}"
     metrics["run_id"] = run_id
     atomic_write_text(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))
     files = ["results.csv", "metrics.json"]

@@ -186,10 +186,10 @@ def test_cli_run_input_errors_exit_2_before_running(tmp_path, fmu_paths):
 
 
 def test_interrupt_keeps_the_partial_result(monkeypatch):
-    from orchestration import master
+    from orchestration.engines import direct
 
     calls = {"n": 0}
-    original = master.DirectRuntime.step
+    original = direct.DirectRuntime.step
 
     def step(self, t, h, inputs):
         calls["n"] += 1
@@ -197,7 +197,7 @@ def test_interrupt_keeps_the_partial_result(monkeypatch):
             raise KeyboardInterrupt
         return original(self, t, h, inputs)
 
-    monkeypatch.setattr(master.DirectRuntime, "step", step)
+    monkeypatch.setattr(direct.DirectRuntime, "step", step)
     r = run(paper().with_overrides(stop_time=1.0), engine="direct", progress=False)
     assert not r.ok and r.status["status"] == "interrupted" and r.status["signal"] == "SIGINT"
     assert 2 <= len(r.data) < 101 and np.all(np.isfinite(r.data))
