@@ -76,9 +76,10 @@ class ESO:
 
 
 class ControlLaw:
-    """A law gives ``command`` (acceleration command, sliding variable, disturbance estimate, per wheel) and
-    ``advance`` (its own states' forward-Euler update over ``dt``).  ``e2 = int e1`` is kept by the block for
-    every law.  Law states are lists of floats here and numpy arrays in the block's state."""
+    """A law gives ``command`` (acceleration command, sliding variable, disturbance estimate, per wheel, and
+    what its update needs of them, ``aux``) and ``advance`` (its own states' forward-Euler update over ``dt``).
+    ``e2 = int e1`` is kept by the block for every law.  Law states are lists of floats here and numpy arrays
+    in the block's state."""
 
     def __init__(self, params: ControllerParams):
         self.params = params
@@ -86,14 +87,14 @@ class ControlLaw:
     def initial_state(self) -> State:
         return {}
 
-    def command(self, state: dict, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec]:
+    def command(self, state: dict, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec, object]:
         raise NotImplementedError  # pragma: no cover - interface
 
     def prepare(self, tau: Vec) -> object:
         """What ``advance`` needs of the held torque, computed once per call (the ESO's drive)."""
         return None
 
-    def advance(self, state: dict, e1: Vec, s: Vec, w: Vec, held: object, dt: float) -> dict:
+    def advance(self, state: dict, aux: object, s: Vec, w: Vec, held: object, dt: float) -> dict:
         return {}
 
 
@@ -117,28 +118,23 @@ class ESOASMC(ControlLaw):
             "k3": np.full(N_WHEELS, g.k3_0),
         }
 
-    def _s_delta(self, s: float) -> tuple[float, float]:
-        """``(sat(s/chi), s - chi sat(s/chi))`` of (39)."""
-        chi = self.params.asmc.chi
-        sat_s = min(max(s / chi, -1.0), 1.0)
-        return sat_s, s - chi * sat_s
-
     def command(self, state, e1, e2, w_d_dot):
-        K1 = self.params.asmc.K1
+        K1, chi = self.params.asmc.K1, self.params.asmc.chi
         s = [a + K1 * b for a, b in zip(e1, e2)]  # (38)
         f_hat = state["f_hat"]
-        a = []
+        a, s_delta = [], []
         for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state["k2"], state["k3"], f_hat):
-            sat_s, s_delta = self._s_delta(si)
-            a.append(K1 * e + wdd + k2 * sat_s + k3 * s_delta - fh)  # (42)
-        return a, s, f_hat
+            sat_s = min(max(si / chi, -1.0), 1.0)  # sat(s_i / chi) (39)
+            sd = si - chi * sat_s  # s_delta
+            a.append(K1 * e + wdd + k2 * sat_s + k3 * sd - fh)  # (42)
+            s_delta.append(sd)
+        return a, s, f_hat, s_delta
 
     def prepare(self, tau):
         return self.eso.drive(tau)
 
-    def advance(self, state, e1, s, w, held, dt):
+    def advance(self, state, s_delta, s, w, held, dt):
         g = self.params.asmc
-        s_delta = [self._s_delta(si)[1] for si in s]
         w_hat_dot, f_hat_dot = self.eso.derivative(state["w_hat"], state["f_hat"], w, held)
         return {
             "w_hat": [x + dt * d for x, d in zip(state["w_hat"], w_hat_dot)],
@@ -156,7 +152,7 @@ class SMC(ControlLaw):
         g = self.params.smc
         s = [a + g.K1 * b for a, b in zip(e1, e2)]
         a = [g.K1 * e + wdd + g.K2 * sgn(si) + g.K3 * si for e, si, wdd in zip(e1, s, w_d_dot)]
-        return a, s, [0.0] * N_WHEELS
+        return a, s, [0.0] * N_WHEELS, None
 
 
 class RATSMC(ControlLaw):
@@ -173,16 +169,17 @@ class RATSMC(ControlLaw):
 
     def command(self, state, e1, e2, w_d_dot):
         g = self.params.ratsmc
+        terminal = self._terminal(e1)
         s = [e + i for e, i in zip(e1, state["sigma_int"])]
         f_hat = state["f_hat"]
         a = [g.K2 * sig(si, g.nu) + g.K3 * si + wdd + term - fh
-             for si, wdd, term, fh in zip(s, w_d_dot, self._terminal(e1), f_hat)]
-        return a, s, f_hat
+             for si, wdd, term, fh in zip(s, w_d_dot, terminal, f_hat)]
+        return a, s, f_hat, terminal
 
-    def advance(self, state, e1, s, w, held, dt):
+    def advance(self, state, terminal, s, w, held, dt):
         g = self.params.ratsmc
         return {
-            "sigma_int": [i + dt * term for i, term in zip(state["sigma_int"], self._terminal(e1))],
+            "sigma_int": [i + dt * term for i, term in zip(state["sigma_int"], terminal)],
             "f_hat": [f + dt * g.varsigma1 * si for f, si in zip(state["f_hat"], s)],
         }
 
@@ -220,7 +217,7 @@ class WheelController(Sampler):
         e1 = [a - b for a, b in zip(w_d, w)]  # (37)
         law_state = {k: v.tolist() for k, v in state.items() if k != "held"}
         e2 = law_state["e2"]
-        a, s, f_hat = self.law.command(law_state, e1, e2, w_d_dot)
+        a, s, f_hat, aux = self.law.command(law_state, e1, e2, w_d_dot)
         tau = [ma + self._lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
         values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
@@ -228,7 +225,7 @@ class WheelController(Sampler):
         h = dt / n
         held = self.law.prepare(tau)
         for _ in range(n):
-            law_state.update(self.law.advance(law_state, e1, s, w, held, h))
+            law_state.update(self.law.advance(law_state, aux, s, w, held, h))
         new = {k: np.array(v) for k, v in law_state.items()}
         new["e2"] = np.array([b + dt * a for a, b in zip(e1, e2)])
         return new, values, None

@@ -21,3 +21,9 @@ def test_bench_quick_writes_the_documented_keys(tmp_path, fmu_paths):
         assert res["paper"][key] > 0
     for n in ("1", "2", "4"):
         assert res["scaling"][n]["wall_per_sim_s"] > 0
+    # the FMU engine's cost per component step over the direct engine (a difference: any sign is a measurement)
+    assert isinstance(res["fmi_overhead_us_per_component_step"], float)
+    assert res["paper"]["component_steps"] == 500 + 500 + 50 + 500  # leader, plant, MPC (Ts = 0.1 s), controller
+    for n in ("1", "8"):  # --quick: n = 1 and 8 (the full run: 1, 8, 32, 64, 128)
+        for engine in ("fmpy", "direct"):
+            assert res["followers"][n]["rtf"][engine] > 0
