@@ -92,6 +92,11 @@ class BlockSlave(Fmi2Slave):
         self._output_vrs = [vr for vr, v in self.vars.items()
                             if v.causality == Fmi2Causality.output and isinstance(v, Real)]
         self._real_outputs = [i for i, n in enumerate(self._out_names) if n not in INTEGER_SIGNALS]
+        self._int_outputs = [i for i, n in enumerate(self._out_names) if n in INTEGER_SIGNALS]
+        self._int_output_vrs = [vr for vr, v in self.vars.items()
+                                if v.causality == Fmi2Causality.output and isinstance(v, Integer)]
+        #: every output is a Real: the batched read hands over the output list itself (the wrapper only reads it)
+        self._all_real = len(self._real_outputs) == len(self._out_names)
 
     # -- errors reach the host ----------------------------------------------------------------------
     def _find_logger_flag(self, address):
@@ -213,7 +218,7 @@ class BlockSlave(Fmi2Slave):
                      Fmi2Status.error)
             self.log(traceback.format_exc(), Fmi2Status.error, category="logAll")
             return False
-        self._state, self._out = state, out
+        self._state, self._out = state, out if type(out) is list else list(out)  # (get_real hands it over)
         if note is not None:  # the block's diagnostic (a failed QP and its fallback, say)
             self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
         return True
@@ -282,7 +287,7 @@ class BlockSlave(Fmi2Slave):
             self._preview_initial_outputs()
         if vrs == self._output_vrs:  # all Real outputs, in the block's order
             out = self._out
-            return [out[i] for i in self._real_outputs]
+            return out if self._all_real else [out[i] for i in self._real_outputs]
         try:
             dicts = (self._values, self._in, self._out)
             return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
@@ -291,6 +296,9 @@ class BlockSlave(Fmi2Slave):
             return out if out is not None else [math.nan] * len(vrs)
 
     def get_integer(self, vrs):
+        if vrs == self._int_output_vrs and not self._in_init:  # all Integer outputs, in the block's order
+            out = self._out
+            return [int(out[i]) for i in self._int_outputs]
         out = self._guard("fmi2GetInteger", super().get_integer, vrs)
         return out if out is not None else [0] * len(vrs)
 
@@ -303,8 +311,8 @@ class BlockSlave(Fmi2Slave):
         return out if out is not None else [""] * len(vrs)
 
     def set_real(self, vrs, values):
-        if vrs == self._input_vrs:  # all inputs at once
-            self._in = list(values)
+        if vrs == self._input_vrs:  # all inputs at once (a list the wrapper made for this call)
+            self._in = values
             return
         try:
             targets = [self._real_dst[vr] for vr in vrs]

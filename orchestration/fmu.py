@@ -243,7 +243,8 @@ class FMUComponent:
         self._raise_if_logged_error(call, seen)
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
-        """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers.  Every
+        """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers; the array
+        returned is valid until the next call (copy it to keep it).  Every
         status is checked; a message the FMU logged during the three calls is read once, after them (an error
         logged with an OK status fails the step, naming fmi2DoStep)."""
         c = self._c
@@ -266,7 +267,7 @@ class FMUComponent:
                 self._status("fmi2GetInteger", status, seen)
             out = np.concatenate((self._out_np, self._int_np))
         else:
-            out = self._out_np.copy()
+            out = self._out_np  # the bound buffer: valid until the next step (the master copies it at once)
         if self._n_logged != seen:
             self._raise_if_logged_error("fmi2DoStep", seen)
         return out

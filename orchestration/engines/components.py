@@ -89,7 +89,7 @@ class ComponentEngine(Engine):
                 vec[dst] = source[src]
             out = step(t, r * h, vec)
             if jacobi:
-                self.pending[i] = out
+                self.pending[i] = out.copy()  # (a runtime may hand back a buffer it reuses)
             else:
                 values[sl] = out
         if jacobi:
