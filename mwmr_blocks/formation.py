@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import block_diag
 
 #: Number of formation states per follower, x = [lx, ly, theta_e].
 NX = 3
@@ -50,7 +49,7 @@ def linear_model(leader_body_velocity: np.ndarray) -> np.ndarray:
 
 def stacked_linear_model(leader_body_velocity: np.ndarray, n_followers: int) -> np.ndarray:
     """Eq. (17): block-diagonal A of n followers of one leader (one 3-state block each)."""
-    return block_diag(*[linear_model(leader_body_velocity)] * n_followers)
+    return np.kron(np.eye(n_followers), linear_model(leader_body_velocity))
 
 
 def discretize(A: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:

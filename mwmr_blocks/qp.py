@@ -25,7 +25,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import sparse
 
 from .registry import QP_BACKENDS
 
@@ -226,6 +225,7 @@ class OSQPBackend(QPBackend):
 
     def _setup(self, problem: MPCProblem) -> None:
         import osqp
+        from scipy import sparse
 
         n = problem.n_var
         self._P_rows, self._P_cols, P_ptr = _pattern(np.triu(np.ones((n, n), dtype=bool)))
