@@ -193,6 +193,7 @@ def memcheck(c_host, archives, fmu_paths, valgrind, tmp_path_factory):
     return out
 
 
+@pytest.mark.xdist_group("memcheck")
 @pytest.mark.parametrize("check", ["c_host", "fmu_engine"])
 def test_no_heap_damage_at_exit(memcheck, check):
     """No use-after-free or invalid free, at exit included: in a C host loading all four FMUs, and in an
