@@ -359,6 +359,10 @@ class CVXPYBackend(QPBackend):
     name = "cvxpy"
 
     def __init__(self, solver: str = "CLARABEL", **solver_options):
+        try:
+            import cvxpy  # noqa: F401
+        except ImportError:
+            raise ValueError("qp = 'cvxpy' needs the optional package cvxpy (pip install 'mwmr-fmi[cvxpy]')") from None
         self.solver = solver
         defaults = REFERENCE_OPTIONS.get(solver, {})
         self.solver_options = {**defaults, **solver_options}

@@ -101,3 +101,12 @@ def test_infeasible_problem_returns_fallback(name):
 def test_unknown_backend_named_in_error():
     with pytest.raises(ValueError, match="qp = 'gurobi'"):
         make_backend("gurobi")
+
+
+def test_cvxpy_backend_without_cvxpy_says_what_to_install(monkeypatch):
+    """cvxpy is an extra (.[cvxpy], in .[test]): without it, asking for the reference back end is a clear error."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "cvxpy", None)  # `import cvxpy` raises ImportError
+    with pytest.raises(ValueError, match=r"qp = 'cvxpy' needs the optional package cvxpy \(pip install"):
+        make_backend("cvxpy")
