@@ -12,7 +12,7 @@ from .dynamics import rows
 from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
-from .qp import MPCProblem, QPBackend, QPResult, make_backend
+from .qp import MPCProblem, QPBackend, QPResult, Repeated, make_backend
 
 LEADER_POSE = ("x_l", "y_l", "theta_l")
 LEADER_VELOCITY = ("vx_l", "vy_l", "omega_l")
@@ -38,15 +38,22 @@ def backend_from_params(params: MPCParams) -> QPBackend:
     raise ValueError(f"MPCParams.qp = {params.qp!r} is invalid: no QP back end of that name")
 
 
+_I_NX = np.eye(NX)
+_I_NX.setflags(write=False)
+
+
 @functools.lru_cache(maxsize=32)
-def constant_data(params: MPCParams, n_followers: int) -> dict[str, np.ndarray]:
-    """The parts of the QP data that depend on the parameters only (cached; read-only arrays)."""
+def constant_data(params: MPCParams, n_followers: int) -> dict:
+    """The parts of the QP data that depend on the parameters only (cached; read-only arrays), with the same
+    repeated over the horizon (:class:`mwmr_blocks.qp.Repeated`)."""
     tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
     n = NX * n_followers
     out = dict(B_d=params.Ts * np.eye(n), x_ref=tile(params.offset), q=np.full(n, params.q), p=np.full(n, params.p),
                u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(params.x_min), x_max=tile(params.x_max))
     for a in out.values():
         a.setflags(write=False)
+    probe = MPCProblem(A_d=np.eye(n), x0=np.zeros(n), u_prev=np.zeros(n), Np=params.Np, **out)
+    out["repeated_vectors"] = Repeated.of(probe)  # the same arrays over the horizon, made once
     return out
 
 
@@ -58,7 +65,7 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
     if constants is None:
         constants = constant_data(params, n_followers)
     if n_followers == 1:
-        A_d = np.eye(NX) + params.Ts * linear_model(leader_velocity)
+        A_d = _I_NX + params.Ts * linear_model(leader_velocity)  # (18)
     else:
         A_d = discretize(stacked_linear_model(leader_velocity, n_followers), params.Ts)[0]
     return MPCProblem(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,

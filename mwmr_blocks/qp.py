@@ -52,6 +52,9 @@ class MPCProblem:
     du_max: np.ndarray
     x_min: np.ndarray
     x_max: np.ndarray
+    #: the weights and bounds repeated over the horizon (:func:`repeated`), when the caller has them
+    #: (:func:`mwmr_blocks.mpc.build_problem` passes the set made once per parameters); None: computed here
+    repeated_vectors: "Repeated | None" = None
 
     @property
     def nx(self) -> int:
@@ -65,9 +68,9 @@ class MPCProblem:
     def n_var(self) -> int:
         return self.nu * self.Np
 
-    @functools.cached_property
+    @property
     def has_state_bounds(self) -> bool:
-        return bool(np.isfinite(self.x_min).any() or np.isfinite(self.x_max).any())
+        return repeated(self).state_bounds
 
 
 @dataclass(frozen=True)
@@ -89,18 +92,62 @@ class QPResult:
 
 # ------------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=64)
-def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, ...]:
     """Constant arrays of the condensed form for one shape (cached, read-only): the repeat indices of
-    per-step state and input vectors over the horizon, T, and the power-count matrix ``C`` with
-    ``C[j Np + m, i] = 1`` for ``i <= j - m``, so that block (j, m) of Phi is ``sum_i C[j Np + m, i] A^i B``."""
+    per-step state and input vectors over the horizon, T, the power-count matrix ``C`` with
+    ``C[j Np + m, i] = 1`` for ``i <= j - m``, so that block (j, m) of Phi is ``sum_i C[j Np + m, i] A^i B``,
+    and the stack of powers ``[A^0 = I, 0, ..., 0]`` that :func:`prediction` fills."""
     rep_x = np.tile(np.arange(nx), Np)
     rep_u = np.tile(np.arange(nu), Np)
     T = np.kron(np.tril(np.ones((Np, Np))), np.eye(nu))
     j, m, i = np.meshgrid(np.arange(Np), np.arange(Np), np.arange(Np), indexing="ij")
     counts = (i <= j - m).astype(float).reshape(Np * Np, Np)
-    for a in (rep_x, rep_u, T, counts):
+    powers0 = np.zeros((Np + 1, nx, nx))
+    powers0[0] = np.eye(nx)
+    for a in (rep_x, rep_u, T, counts, powers0):
         a.setflags(write=False)
-    return rep_x, rep_u, T, counts
+    return rep_x, rep_u, T, counts, powers0
+
+
+@dataclass(frozen=True)
+class Repeated:
+    """``q, p, x_ref, u_max, du_max, x_min, x_max`` repeated over the horizon, with the arrays they repeat
+    (``sources``: a problem uses them only if its own fields are these very arrays)."""
+
+    q: np.ndarray
+    p: np.ndarray
+    x_ref: np.ndarray
+    u_max: np.ndarray
+    du_max: np.ndarray
+    x_min: np.ndarray
+    x_max: np.ndarray
+    sources: tuple
+    #: some state bound is finite (the state rows of (20) exist)
+    state_bounds: bool
+
+    @classmethod
+    def of(cls, problem: MPCProblem) -> "Repeated":
+        rep_x, rep_u = _layout(problem.nx, problem.nu, problem.Np)[:2]
+        src = (problem.q, problem.p, problem.x_ref, problem.u_max, problem.du_max, problem.x_min, problem.x_max)
+        q, p, x_ref, u_max, du_max, x_min, x_max = (v[rep_x if k in (0, 2, 5, 6) else rep_u] for k, v in enumerate(src))
+        state_bounds = bool(np.isfinite(problem.x_min).any() or np.isfinite(problem.x_max).any())
+        return cls(q, p, x_ref, u_max, du_max, x_min, x_max, src, state_bounds)
+
+
+_FIELDS = ("q", "p", "x_ref", "u_max", "du_max", "x_min", "x_max")
+
+
+def repeated(problem: MPCProblem) -> Repeated:
+    """The problem's weights and bounds over the horizon: the set it carries when that set was made from its
+    own arrays (checked by identity: a ``dataclasses.replace`` with new values is never answered with old
+    ones), else computed."""
+    r = problem.repeated_vectors
+    if r is not None:
+        s = r.sources
+        if (s[0] is problem.q and s[1] is problem.p and s[2] is problem.x_ref and s[3] is problem.u_max
+                and s[4] is problem.du_max and s[5] is problem.x_min and s[6] is problem.x_max):
+            return r
+    return Repeated.of(problem)
 
 
 def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -112,9 +159,9 @@ def prediction(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray]:
     The powers ``A^0..A^Np`` are the only per-step products; Phi is one product of them with the constant
     power-count matrix of :func:`_layout` (a few numpy calls whatever Np, see BENCHMARKS.md)."""
     A, B, Np, nx, nu = problem.A_d, problem.B_d, problem.Np, problem.nx, problem.nu
-    counts = _layout(nx, nu, Np)[3]
-    powers = np.empty((Np + 1, nx, nx))
-    powers[0] = np.eye(nx)
+    layout = _layout(nx, nu, Np)
+    counts = layout[3]
+    powers = layout[4].copy()  # [I, ?, ..., ?]
     for r in range(Np):
         np.matmul(A, powers[r], out=powers[r + 1])
     sums = (counts @ powers[:Np].reshape(Np, nx * nx)).reshape(Np, Np, nx, nx)  # (j, m): sum_{i <= j-m} A^i
@@ -133,12 +180,12 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     Returns ``(Y, gamma, x_free, Phi)``."""
     x_free, Phi = prediction(problem)
-    rep_x, rep_u = _layout(problem.nx, problem.nu, problem.Np)[:2]
-    QPhi = problem.q[rep_x][:, None] * Phi
+    r = repeated(problem)
+    QPhi = r.q[:, None] * Phi
     Y = Phi.T @ QPhi
-    Y.flat[::Y.shape[0] + 1] += problem.p[rep_u]  # + Pbar on the diagonal
+    Y.flat[::Y.shape[0] + 1] += r.p  # + Pbar on the diagonal
     Y *= 2.0
-    gamma = QPhi.T @ (x_free - problem.x_ref[rep_x])
+    gamma = QPhi.T @ (x_free - r.x_ref)
     gamma *= 2.0
     return Y, gamma, x_free, Phi
 
@@ -146,13 +193,14 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
 def inequality_rows(problem: MPCProblem, x_free: np.ndarray, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Constraints (20) other than the increment box, as two-sided rows ``lo <= C dU <= hi``:
     input bounds through T, then state bounds through Phi (rows kept only when state bounds exist)."""
-    rep_x, rep_u, T = _layout(problem.nx, problem.nu, problem.Np)[:3]
+    rep_u, T = _layout(problem.nx, problem.nu, problem.Np)[1:3]
+    r = repeated(problem)
     u_prev = problem.u_prev[rep_u]
-    u_max = problem.u_max[rep_u]
+    u_max = r.u_max
     if not problem.has_state_bounds:
         return T, -u_max - u_prev, u_max - u_prev
-    return (np.vstack([T, Phi]), np.concatenate([-u_max - u_prev, problem.x_min[rep_x] - x_free]),
-            np.concatenate([u_max - u_prev, problem.x_max[rep_x] - x_free]))
+    return (np.vstack([T, Phi]), np.concatenate([-u_max - u_prev, r.x_min - x_free]),
+            np.concatenate([u_max - u_prev, r.x_max - x_free]))
 
 
 def objective(problem: MPCProblem, du: np.ndarray) -> float:
@@ -172,7 +220,9 @@ def fallback(problem: MPCProblem, status_text: str, iterations: int, solve_time:
 
 
 def _finite(v: np.ndarray) -> bool:
-    return bool(np.all(np.isfinite(v)))
+    """Every entry finite (a NaN or an infinity makes the sum non-finite; so would an overflow of the sum,
+    which no usable increment comes near)."""
+    return math.isfinite(sum(np.ravel(v).tolist()))
 
 
 class QPBackend:
@@ -195,6 +245,8 @@ def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return rows, cols, indptr
 
 
+#: OSQP's texts of its two usable statuses (read from the solver only for the others).
+OSQP_STATUS_TEXT = {1: "solved", 2: "solved inaccurate"}
 #: Iterations between OSQP's rho adaptations (fixed for reproducibility).
 OSQP_RHO_INTERVAL = 25
 
@@ -229,6 +281,7 @@ class OSQPBackend(QPBackend):
 
         n = problem.n_var
         self._P_rows, self._P_cols, P_ptr = _pattern(np.triu(np.ones((n, n), dtype=bool)))
+        self._P_flat = self._P_rows * n + self._P_cols  # the upper triangle of Y in CSC order, as flat indices
         C_mask = np.vstack([np.eye(n, dtype=bool), cumulative_matrix(problem.nu, problem.Np) != 0])
         if problem.has_state_bounds:
             C_mask = np.vstack([C_mask, np.kron(np.tril(np.ones((problem.Np, problem.Np))),
@@ -253,7 +306,7 @@ class OSQPBackend(QPBackend):
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
         n = problem.n_var
-        du_max = problem.du_max[_layout(problem.nx, problem.nu, problem.Np)[1]]
+        du_max = repeated(problem).du_max
         l = np.concatenate([-du_max, lo])
         u = np.concatenate([du_max, hi])
         # the compiled solver object behind osqp.OSQP: its update/solve calls are the same as the public
@@ -262,7 +315,7 @@ class OSQPBackend(QPBackend):
         Ax = np.vstack([np.eye(n), C])[self._A_rows, self._A_cols] if problem.has_state_bounds else None
         s.update_data_vec(q=gamma, l=np.maximum(l, -self._inf), u=np.minimum(u, self._inf))
         # without state bounds A = [I; T] is constant and stays as set up
-        s.update_data_mat(P_x=Y[self._P_rows, self._P_cols], P_i=None, A_x=Ax, A_i=None)
+        s.update_data_mat(P_x=Y.take(self._P_flat), P_i=None, A_x=Ax, A_i=None)
         s.update_rho(self.rho)
         m = l.shape[0]
         x0 = primal0 if primal0.shape == (n,) else np.zeros(n)
@@ -272,7 +325,7 @@ class OSQPBackend(QPBackend):
         elapsed = time.perf_counter() - start
         info = s.info
         status_val = int(info.status_val)
-        text = str(info.status)
+        text = OSQP_STATUS_TEXT.get(status_val) or str(info.status)
         x = np.array(s.solution.x, dtype=float, copy=True)
         y = np.array(s.solution.y, dtype=float, copy=True)
         iters = int(info.iter)
@@ -455,7 +508,7 @@ class DAQPBackend(QPBackend):
         start = time.perf_counter()
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
-        du_max = problem.du_max[_layout(problem.nx, problem.nu, problem.Np)[1]]
+        du_max = repeated(problem).du_max
         upper = np.minimum(np.concatenate([du_max, hi]), _BIG)
         lower = np.maximum(np.concatenate([-du_max, lo]), -_BIG)
         key = (Y.shape, C.shape)
