@@ -48,17 +48,19 @@ class Plant(Block):
         self._M_inv = rows(M_inv)
         self._M_inv_H = rows(M_inv * self.robot.lam)  # M^-1 H with H = lambda I (9)
         self._J = rows(jacobian(self.robot))
+        self._J_M_inv_H = self._J + self._M_inv_H
 
     def derivative(self, t: float, z: Sequence[float], drive: Sequence[float]) -> list[float]:
         """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29), with the torque term
         ``drive = M^-1 sat(tau)`` (constant over a step) given."""
-        theta, w = z[2], z[3:]
-        vx, vy, omega = matvec4(self._J, w)  # Eq. (1): v = J w
+        theta, w1, w2, w3, w4 = z[2:]
+        # v = J w (1) and the friction term M^-1 H w of (29): the seven rows of [J; M^-1 H] times w
+        vx, vy, omega, h1, h2, h3, h4 = [a * w1 + b * w2 + c * w3 + d * w4 for a, b, c, d in self._J_M_inv_H]
+        f1, f2, f3, f4 = self.disturbance(t)
+        d1, d2, d3, d4 = drive
         c, s = math.cos(theta), math.sin(theta)
-        friction = matvec4(self._M_inv_H, w)
-        f_dis = self.disturbance(t)
         return [c * vx - s * vy, s * vx + c * vy, omega,  # Eq. (4): Rot(theta) v
-                *[d - h + f for d, h, f in zip(drive, friction, f_dis)]]  # Eq. (29)
+                d1 - h1 + f1, d2 - h2 + f2, d3 - h3 + f3, d4 - h4 + f4]  # Eq. (29)
 
     def initial_state(self) -> State:
         p = self.params
