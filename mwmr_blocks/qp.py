@@ -124,6 +124,10 @@ class Repeated:
     sources: tuple
     #: some state bound is finite (the state rows of (20) exist)
     state_bounds: bool
+    #: ``2 q``, ``2 p`` and ``-du_max`` over the horizon (the cost (24) and the increment box as used)
+    q2: np.ndarray
+    p2: np.ndarray
+    neg_du_max: np.ndarray
 
     @classmethod
     def of(cls, problem: MPCProblem) -> "Repeated":
@@ -131,7 +135,7 @@ class Repeated:
         src = (problem.q, problem.p, problem.x_ref, problem.u_max, problem.du_max, problem.x_min, problem.x_max)
         q, p, x_ref, u_max, du_max, x_min, x_max = (v[rep_x if k in (0, 2, 5, 6) else rep_u] for k, v in enumerate(src))
         state_bounds = bool(np.isfinite(problem.x_min).any() or np.isfinite(problem.x_max).any())
-        return cls(q, p, x_ref, u_max, du_max, x_min, x_max, src, state_bounds)
+        return cls(q, p, x_ref, u_max, du_max, x_min, x_max, src, state_bounds, 2.0 * q, 2.0 * p, -du_max)
 
 
 _FIELDS = ("q", "p", "x_ref", "u_max", "du_max", "x_min", "x_max")
@@ -181,12 +185,10 @@ def condensed_cost(problem: MPCProblem) -> tuple[np.ndarray, np.ndarray, np.ndar
     Returns ``(Y, gamma, x_free, Phi)``."""
     x_free, Phi = prediction(problem)
     r = repeated(problem)
-    QPhi = r.q[:, None] * Phi
-    Y = Phi.T @ QPhi
-    Y.flat[::Y.shape[0] + 1] += r.p  # + Pbar on the diagonal
-    Y *= 2.0
-    gamma = QPhi.T @ (x_free - r.x_ref)
-    gamma *= 2.0
+    Q2Phi = r.q2[:, None] * Phi  # 2 Qbar Phi (the factor 2 is exact in binary floating point)
+    Y = Phi.T @ Q2Phi
+    Y.flat[::Y.shape[0] + 1] += r.p2  # + 2 Pbar on the diagonal
+    gamma = Q2Phi.T @ (x_free - r.x_ref)
     return Y, gamma, x_free, Phi
 
 
@@ -306,9 +308,9 @@ class OSQPBackend(QPBackend):
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
         n = problem.n_var
-        du_max = repeated(problem).du_max
-        l = np.concatenate([-du_max, lo])
-        u = np.concatenate([du_max, hi])
+        r = repeated(problem)
+        l = np.concatenate([r.neg_du_max, lo])
+        u = np.concatenate([r.du_max, hi])
         # the compiled solver object behind osqp.OSQP: its update/solve calls are the same as the public
         # wrapper's without the wrapper's per-call bookkeeping (about 40 us of the MPC step; see BENCHMARKS.md)
         s = self._core
@@ -508,9 +510,9 @@ class DAQPBackend(QPBackend):
         start = time.perf_counter()
         Y, gamma, x_free, Phi = condensed_cost(problem)
         C, lo, hi = inequality_rows(problem, x_free, Phi)
-        du_max = repeated(problem).du_max
-        upper = np.minimum(np.concatenate([du_max, hi]), _BIG)
-        lower = np.maximum(np.concatenate([-du_max, lo]), -_BIG)
+        r = repeated(problem)
+        upper = np.minimum(np.concatenate([r.du_max, hi]), _BIG)
+        lower = np.maximum(np.concatenate([r.neg_du_max, lo]), -_BIG)
         key = (Y.shape, C.shape)
         try:
             if self._model is None or key != self._key:

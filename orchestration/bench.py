@@ -82,7 +82,9 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
     """MPC step time (QP build + solve, warm-started along the sequence) per back end and size.
 
     Size n: the stacked problem (17) of n followers (``stacked``) and n per-follower problems
-    (``separate``); the followers are the paper's follower with seeded perturbations of its state."""
+    (``separate``); follower 1 is the paper's follower, the others it with seeded perturbations of its state
+    (before 2026-12-15 follower 1 was perturbed too: OSQP then needs about 50 ADMM iterations per QP instead of
+    25, as a state that does not lie on the paper's trajectory makes the warm start worse)."""
     params = MPCParams()
     rng = np.random.default_rng(seed)
     out: dict = {}
@@ -90,6 +92,7 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
         out[name] = {}
         for n in sizes:
             pert = rng.normal(scale=0.01, size=(n, 3))
+            pert[0] = 0.0  # follower 1 is the paper's follower (so n = 1 times the paper's own QPs)
             stacked_b = make_backend(name)
             single = FormationMPC(params, backend=make_backend(name))  # one follower's QP as the block solves it
             constants = constant_data(params, n)
