@@ -41,8 +41,10 @@ FMU_DIR_ENV = "MWMR_FMU_DIR"
 #: Adapter modules copied into every FMU (the four FMU scripts each go in as the FMU's own module).
 ADAPTER_FILES = ("__init__.py", "adapter.py", "models.py", "variables.py")
 #: The distributions the FMUs' code imports in the host's Python; their version bounds are the project's own
-#: (pyproject.toml, the one source), written to ``resources/requirements.txt`` for ``pythonfmu deploy``.
-FMU_RUNTIME_PACKAGES = ("numpy", "scipy", "osqp", "cvxpy", "clarabel")
+#: (pyproject.toml, the one source), written to ``resources/requirements.txt`` for ``pythonfmu deploy``.  The
+#: optional QP back ends (``qp = "cvxpy"``: cvxpy and clarabel; ``qp = "daqp"``: daqp) need their package in the
+#: host's Python too; without it the FMU's initialisation fails with a message that says which to install.
+FMU_RUNTIME_PACKAGES = ("numpy", "scipy", "osqp")
 
 
 def fmu_requirements() -> list[str]:

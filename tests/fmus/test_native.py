@@ -165,7 +165,9 @@ def valgrind():
     exe = shutil.which("valgrind")
     if exe is None:
         pytest.skip("valgrind is not installed (apt-get install -y valgrind): the heap is not checked")
-    return [exe, "--tool=memcheck", "--error-limit=no"]
+    # what is checked is addressability (reads, writes and frees of freed blocks); definedness tracking and the
+    # leak scan at exit are off (about a quarter of memcheck's time; leaks are measured by RSS below)
+    return [exe, "--tool=memcheck", "--error-limit=no", "--undef-value-errors=no", "--leak-check=no"]
 
 
 @pytest.fixture(scope="module")
@@ -191,6 +193,22 @@ def memcheck(c_host, archives, fmu_paths, valgrind, tmp_path_factory):
         _, err = proc.communicate(timeout=900)
         out[key] = (proc.returncode, err, memcheck_errors(log.read_text()))
     return out
+
+
+UAF_SOURCE = """#include <stdio.h>
+#include <stdlib.h>
+int main(void) { int *p = malloc(64); p[1] = 1; free(p); printf("%d\\n", p[1]); return 0; }
+"""
+
+
+def test_memcheck_as_configured_reports_a_use_after_free(valgrind, tmp_path):
+    """The heap check can fail: with the options above, memcheck still reports a read of a freed block, and
+    memcheck_errors picks it out."""
+    src, exe, log = tmp_path / "uaf.c", tmp_path / "uaf", tmp_path / "uaf.log"
+    src.write_text(UAF_SOURCE)
+    subprocess.run(["gcc", "-O0", "-o", str(exe), str(src)], check=True)
+    subprocess.run([*valgrind, f"--log-file={log}", str(exe)], check=True, capture_output=True)
+    assert memcheck_errors(log.read_text()), log.read_text()[-2000:]
 
 
 @pytest.mark.xdist_group("memcheck")
