@@ -8,6 +8,9 @@ from mwmr_blocks.qp import STATUS_FAILED, STATUS_SOLVED, condensed_cost, inequal
 
 from .conftest import random_problems
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_qp")
+
 N_PROBLEMS = 200
 #: maximum difference of the first move, relative to the increment bound (PAPER: "<= 1e-6 scaled")
 TOL_SCALED = 1e-6

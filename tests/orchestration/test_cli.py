@@ -14,6 +14,9 @@ from orchestration.progress import Progress
 from orchestration.results import followers, formation_error, load_run, write_run
 from orchestration.scenarios import BUILT_IN, formation
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_cli")
+
 
 def _actions(parser):
     import argparse

@@ -9,6 +9,9 @@ from orchestration.scenarios import formation, paper
 
 from ..helpers import comparable
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_ecos")
+
 try:
     import ecospy  # noqa: F401 - its native library needs Debian's libtbb12
 except (ImportError, OSError) as exc:

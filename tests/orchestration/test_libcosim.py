@@ -13,6 +13,9 @@ pytest.importorskip("libcosimpy")
 
 from ..helpers import comparable as _comparable
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_libcosim")
+
 
 @pytest.fixture(scope="module")
 def fmu_dir(fmu_paths):

@@ -14,6 +14,9 @@ from orchestration.system import Component
 
 from ..helpers import comparable as _comparable
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_master")
+
 
 @pytest.fixture(scope="module")
 def runs(archives):

@@ -13,6 +13,9 @@ from tests.golden.regenerate import WALL_CLOCK
 
 from .metrics_oracle import follower_metrics
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_metrics_stream")
+
 
 def _close(a, b, path=""):
     if isinstance(a, dict):

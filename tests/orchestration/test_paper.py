@@ -9,6 +9,9 @@ from orchestration.paper_values import TABLE2, TABLE3
 from orchestration.results import compute_metrics
 from orchestration.scenarios import resolve
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_paper")
+
 WHEELS = range(4)
 
 

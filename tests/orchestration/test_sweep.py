@@ -6,6 +6,9 @@ import pytest
 
 from orchestration.sweep import SpecError, expand, spec_from_dict, sweep
 
+#: this module's tests share its module-scoped fixture on one pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("test_sweep")
+
 SPEC = {
     "sweep": {"name": "t", "base": "paper", "samples": 1, "seed": 7, "engine": "fmpy", "stop_time": 0.5},
     # eight cases; the last mass (negative) is invalid: that case fails at initialisation
