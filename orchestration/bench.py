@@ -54,7 +54,7 @@ def make_backend(name: str):
 def paper_qp_sequence(stop_time: float | None = None) -> list[tuple]:
     """(formation state, u(k-1), leader velocity) of every MPC sample of the paper scenario (direct engine)."""
     from .master import run
-    from .results import sampled
+    from .chains import sampled
     from .scenarios import paper
 
     system = paper()

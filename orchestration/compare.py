@@ -163,7 +163,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
     report.append("")
     if figures and runs:
         from .figures import all_figures, save_figures, write_figures
-        from .results import followers
+        from .chains import followers
 
         chains = followers(next(iter(runs.values())).system)
         paths = write_figures(runs, chains[0], out / "figures", chains)

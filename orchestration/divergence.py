@@ -19,6 +19,11 @@ from mwmr_blocks import metrics as M
 from mwmr_blocks.formation import relative_state
 from mwmr_blocks.params import RobotParams
 
+from .chains import followers, formation_offset
+from .status import Diverged
+
+__all__ = ["Bounds", "CHECK_EVERY", "Diverged", "Monitor"]
+
 #: Communication points between two checks of the formation and torque bounds (the non-finite check runs at
 #: every one): at h = 0.01 s, every 0.1 s.
 CHECK_EVERY = 10
@@ -42,18 +47,10 @@ class Bounds:
                 raise ValueError(f"divergence.{f.name} = {v!r} is invalid: must be a positive finite number")
 
 
-class Diverged(RuntimeError):
-    def __init__(self, time: float, quantity: str, value: float, bound: str):
-        self.time, self.quantity, self.value, self.bound = time, quantity, value, bound
-        super().__init__(f"{quantity} = {value:.6g} at t = {time:.6g} s ({bound})")
-
-
 class Monitor:
     """Checks the vector of recorded values (``columns`` order) at each communication point."""
 
     def __init__(self, system, columns: list[str], bounds: Bounds | None = None):
-        from .results import followers, formation_offset
-
         self.bounds = bounds or Bounds()
         self.columns = columns
         index = {c: i for i, c in enumerate(columns)}

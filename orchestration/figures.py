@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .results import followers, formation_error, sampled  # noqa: E402
+from .chains import followers, formation_error, sampled  # noqa: E402
 
 COLORS = {"eso-asmc": "tab:red", "ratsmc": "tab:blue", "smc": "tab:green", "leader": "black"}
 LABELS = {"eso-asmc": "ESO-ASMC", "ratsmc": "RATSMC", "smc": "SMC"}

@@ -14,7 +14,6 @@ from __future__ import annotations
 import os
 import signal
 import time as _time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,52 +24,10 @@ from .engines import ENGINES, Interrupted, RunStatus, StepFailure, make_engine
 from .engines.fmi import prepare_archives
 from .progress import Progress
 from .record import Record, WriterError
-from .results import MetricsAccumulator
+from .results import MetricsAccumulator, RunResult
 from .system import COUPLINGS, System, SystemError_, record_width, validate
 
 __all__ = ["ENGINES", "RunResult", "RunStatus", "StepFailure", "Interrupted", "prepare_archives", "run"]
-
-
-# ------------------------------------------------------------------------------------------------
-@dataclass
-class RunResult:
-    """Recorded outputs (``data[:, 0]`` is time) with the run's status."""
-
-    system: System
-    engine: str
-    columns: list[str]
-    data: np.ndarray
-    status: RunStatus
-    wall_time: float
-    parameters: dict[str, dict] = field(default_factory=dict)
-    #: the metrics accumulated at every communication point while the run went on (None: from ``data``)
-    metrics: dict | None = None
-    #: the results.csv the run streamed (None: not streamed)
-    csv_path: Path | None = None
-    #: wall time of the stepping loop alone, s (``wall_time`` less loading, initialisation and closing)
-    loop_time: float = float("nan")
-
-    @property
-    def ok(self) -> bool:
-        return self.status.ok
-
-    @property
-    def time(self) -> np.ndarray:
-        return self.data[:, 0]
-
-    def __getitem__(self, column: str) -> np.ndarray:
-        try:
-            return self.data[:, 1 + self.columns.index(column)]
-        except ValueError:
-            raise KeyError(f"no recorded column {column!r}") from None
-
-    def to_structured(self) -> np.ndarray:
-        """FMPy-style structured array: ``time`` first, then one field per ``instance.variable``."""
-        dtype = [("time", float)] + [(c, float) for c in self.columns]
-        out = np.empty(len(self.data), dtype=dtype)
-        for i, name in enumerate(["time", *self.columns]):
-            out[name] = self.data[:, i]
-        return out
 
 
 #: A run that keeps its record in memory (the API's default) refuses to start when the record would need

@@ -16,57 +16,57 @@ import os
 import platform
 import shutil
 import uuid
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from mwmr_blocks import metrics as M
-from mwmr_blocks.params import CONVERGENCE_THRESHOLD, MPCParams
+from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
-from .engines.base import RunStatus
+from .chains import CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
+from .status import RunStatus
+from .system import Component, Connection, System
 
-#: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
-SETTLING_TIME = 20.0
-WHEELS = (1, 2, 3, 4)
-#: Constraint (3): w1 + w2 - w3 - w4 = 0 (the null space of J).
-CONSTRAINT3 = np.array([1.0, 1.0, -1.0, -1.0])
+@dataclass
+class RunResult:
+    """Recorded outputs (``data[:, 0]`` is time) with the run's status."""
 
+    system: System
+    engine: str
+    columns: list[str]
+    data: np.ndarray
+    status: RunStatus
+    wall_time: float
+    parameters: dict[str, dict] = field(default_factory=dict)
+    #: the metrics accumulated at every communication point while the run went on (None: from ``data``)
+    metrics: dict | None = None
+    #: the results.csv the run streamed (None: not streamed)
+    csv_path: Path | None = None
+    #: wall time of the stepping loop alone, s (``wall_time`` less loading, initialisation and closing)
+    loop_time: float = float("nan")
 
-def followers(system) -> list[dict[str, str]]:
-    """Each follower's components, found from the connections: ctrl.tau -> plant, mpc.w_d -> ctrl,
-    leader.x -> mpc.x_l (None where a connection is missing)."""
-    out = []
-    for c in system.components:
-        if c.fmu != "WheelController":
-            continue
-        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == "tau1"), None)
-        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == "w_d1"), None)
-        leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == "x_l"), None)
-        out.append({"ctrl": c.name, "plant": plant, "mpc": mpc, "leader": leader,
-                    "controller": c.parameters.get("controller", "eso-asmc")})
-    return out
+    @property
+    def ok(self) -> bool:
+        return self.status.ok
 
+    @property
+    def time(self) -> np.ndarray:
+        return self.data[:, 0]
 
-def sampled(result, column: str) -> np.ndarray:
-    """A sampler's column on the sample times ``t_0..t_N`` (its value at ``t_k`` is recorded at
-    ``t_{k+1}``; the last entry repeats and is not used by the left rule)."""
-    v = result[column]
-    return np.concatenate([v[1:], v[-1:]])
+    def __getitem__(self, column: str) -> np.ndarray:
+        try:
+            return self.data[:, 1 + self.columns.index(column)]
+        except ValueError:
+            raise KeyError(f"no recorded column {column!r}") from None
 
-
-def formation_offset(parameters: dict, mpc: str) -> tuple[float, float]:
-    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc``: from ``parameters`` (instance ->
-    FMU parameter values), else the default."""
-    given, default = parameters.get(mpc, {}), MPCParams().offset
-    return given.get("offset_1", default[0]), given.get("offset_2", default[1])
-
-
-def formation_error(result, f: dict) -> np.ndarray:
-    """Distance of (lx, ly) from the desired offset on the sample times ``t_0..t_{N-1}`` (the MPC's measurement
-    of (14), shifted onto its sample times by :func:`sampled`)."""
-    lx, ly = sampled(result, f"{f['mpc']}.lx")[:-1], sampled(result, f"{f['mpc']}.ly")[:-1]
-    offset = formation_offset(result.parameters, f["mpc"])
-    return M.formation_error(np.column_stack([lx, ly]), offset)
+    def to_structured(self) -> np.ndarray:
+        """FMPy-style structured array: ``time`` first, then one field per ``instance.variable``."""
+        dtype = [("time", float)] + [(c, float) for c in self.columns]
+        out = np.empty(len(self.data), dtype=dtype)
+        for i, name in enumerate(["time", *self.columns]):
+            out[name] = self.data[:, i]
+        return out
 
 
 class MetricsAccumulator:
@@ -294,8 +294,6 @@ def load_run(out_dir: Path | str):
     """The run recorded in ``out_dir`` (``results.csv`` and ``run.json``) as a RunResult, for figures and
     metrics after the fact.  The system is rebuilt from ``run.json`` as recorded (not validated again, so a
     folder written by an older version still reads)."""
-    from .master import RunResult
-    from .system import Component, Connection, System
 
     out = Path(out_dir)
     try:

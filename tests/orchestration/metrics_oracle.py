@@ -8,7 +8,7 @@ import numpy as np
 
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
-from orchestration.results import SETTLING_TIME, WHEELS, formation_error, sampled
+from orchestration.chains import SETTLING_TIME, WHEELS, formation_error, sampled
 
 
 def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:

@@ -11,7 +11,8 @@ from orchestration import cli
 from orchestration.figures import RUN_FIGURES, run_figures
 from orchestration.master import run
 from orchestration.progress import Progress
-from orchestration.results import followers, formation_error, load_run, write_run
+from orchestration.chains import followers, formation_error
+from orchestration.results import load_run, write_run
 from orchestration.scenarios import BUILT_IN, formation
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from orchestration.master import run
-from orchestration.results import MetricsAccumulator, compute_metrics, followers
+from orchestration.chains import followers
+from orchestration.results import MetricsAccumulator, compute_metrics
 from orchestration.scenarios import formation, paper
 
 from tests.golden.regenerate import WALL_CLOCK
