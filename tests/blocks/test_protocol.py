@@ -108,3 +108,30 @@ def test_mpc_first_step_of_paper_scenario():
     w_d = np.array([out[f"w_d{i}"] for i in range(1, 5)])
     assert abs(w_d[0] + w_d[1] - w_d[2] - w_d[3]) < 1e-12
     assert out["lx"] == pytest.approx(-0.2) and out["ly"] == pytest.approx(0.0)
+
+
+def test_diagnostics_come_back_from_the_step():
+    """A failed QP's reason is the step's note (no attribute of the block holds it); a solved one has none."""
+    u = [0.0, 0.0, 0.0, 0.04375, 0.03, 0.0, -0.2, 0.05, 0.01]
+    ok = FormationMPC()
+    _, values, note = ok.step_values(0.0, ok.initial_state(), u, 0.1)
+    assert note is None and values[ok.outputs.index("qp_status")] == STATUS_SOLVED
+    starved = FormationMPC(MPCParams(max_iter=1))  # OSQP stops before it converges: the fallback du = 0
+    _, values, note = starved.step_values(0.0, starved.initial_state(), u, 0.1)
+    assert values[starved.outputs.index("qp_status")] == 2
+    assert "QP failed at t = 0.0" in note and "maximum iterations" in note and "fallback du = 0" in note
+    assert not hasattr(starved, "last_result")
+
+
+def test_sampler_holds_between_samples():
+    """The Sampler base: an MPC stepped at Ts / 4 samples at the first call and every fourth after, holding its
+    outputs in between (state countdown)."""
+    mpc = FormationMPC()
+    state = mpc.initial_state()
+    u = [0.0, 0.0, 0.0, 0.04375, 0.03, 0.0, -0.2, 0.05, 0.01]
+    outs = []
+    for k in range(8):
+        u[6] = -0.2 + 0.01 * k  # the follower moves: a new sample sees it
+        state, values, _ = mpc.step_values(0.025 * k, state, u, 0.025)
+        outs.append(values[mpc.outputs.index("lx")])
+    assert outs[0] == outs[1] == outs[2] == outs[3] != outs[4] == outs[5] == outs[6] == outs[7]
