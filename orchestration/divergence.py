@@ -73,8 +73,11 @@ class Monitor:
         lx, ly, _ = relative_state(values[self.leader_idx].T, values[self.plant_idx].T)  # one column each
         return M.formation_error(np.column_stack([lx, ly]), self.offset.T)
 
-    def start(self, t: float, values: np.ndarray) -> None:
-        self.check_finite(t, values)
+    def start(self, t: float, values: np.ndarray, check: bool = True) -> None:
+        """The values at the start; ``check=False``: an initial row an outside master could not complete (it
+        holds NaN where a component had not yet stepped), recorded as it is."""
+        if check:
+            self.check_finite(t, values)
         self.error0 = self._formation_error(values)
 
     def check_finite(self, t: float, values: np.ndarray) -> None:

@@ -91,12 +91,15 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         monitor = Monitor(run_system, columns, run_system.divergence)
         initial = engine.start()
         early: list[np.ndarray] = []  # rows of the steps before the initial values are known (libcosim)
-        while initial is None:
+        while initial is None and k < n_steps:
             early.append(engine.advance(k).copy())
             k += 1
-            initial = engine.initial_values(final=k == n_steps)
+            initial = engine.initial_values()
+        complete = initial is not None
+        if not complete:  # the run ended before every component had stepped: NaN where still unknown
+            initial = engine.initial_values(final=True)
         record.append(t0, initial)
-        monitor.start(t0, initial)
+        monitor.start(t0, initial, check=complete)
         for j, values in enumerate(early):
             record.append(t0 + (j + 1) * h, values)
             monitor.check(j + 1, t0 + (j + 1) * h, values)
