@@ -91,10 +91,16 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         monitor = Monitor(run_system, columns, run_system.divergence)
         initial = engine.start()
         early: list[np.ndarray] = []  # rows of the steps before the initial values are known (libcosim)
-        while initial is None and k < n_steps:
-            early.append(engine.advance(k).copy())
-            k += 1
-            initial = engine.initial_values()
+        try:
+            while initial is None and k < n_steps:
+                early.append(engine.advance(k).copy())
+                k += 1
+                initial = engine.initial_values()
+        except BaseException:  # keep what was stepped: the initial row as far as known, then those rows
+            record.append(t0, engine.initial_values(final=True))
+            for j, values in enumerate(early):
+                record.append(t0 + (j + 1) * h, values)
+            raise
         complete = initial is not None
         if not complete:  # the run ended before every component had stepped: NaN where still unknown
             initial = engine.initial_values(final=True)

@@ -204,3 +204,41 @@ def test_interrupt_keeps_the_partial_result(monkeypatch):
     r = run(paper().with_overrides(stop_time=1.0), engine="direct", progress=False)
     assert not r.ok and r.status["status"] == "interrupted" and r.status["signal"] == "SIGINT"
     assert 2 <= len(r.data) < 101 and np.all(np.isfinite(r.data))
+
+
+def test_an_engine_that_fails_before_its_initial_values_keeps_the_rows_it_stepped(monkeypatch):
+    """An outside master that knows the initial values only after some steps (libcosim with a decimated slave)
+    and fails before: the partial result still has the initial row (NaN where unknown) and every row stepped."""
+    import dataclasses
+
+    from orchestration import master
+    from orchestration.engines import Engine, StepFailure
+
+    system = paper().with_overrides(stop_time=1.0)
+
+    class Late(Engine):
+        name = "late"
+
+        def __init__(self, *args, **kwargs):
+            self.system = dataclasses.replace(system, coupling="jacobi")
+            self.columns = ["leader.x", "mpc1.u1"]
+
+        def open(self):
+            pass
+
+        def start(self):
+            return None
+
+        def advance(self, k):
+            if k == 2:
+                raise StepFailure("late", "step", k * 0.01, "gone")
+            return np.array([0.01 * (k + 1), 0.5])
+
+        def initial_values(self, final=False):
+            return np.array([0.0, np.nan]) if final else None
+
+    monkeypatch.setattr(master, "make_engine", lambda *a, **k: Late())
+    r = run(system, engine="direct", progress=False)
+    assert r.status["status"] == "failed" and r.status["message"] == "gone" and r.status["steps_done"] == 2
+    np.testing.assert_array_equal(r.data[:, 0], [0.0, 0.01, 0.02])
+    assert np.isnan(r.data[0, 2]) and r.data[2, 1] == 0.02
