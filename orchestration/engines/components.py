@@ -24,6 +24,15 @@ class Runtime:
     inputs: list[str]
     outputs: list[str]
 
+    def initialize(self, t0: float) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def close(self) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
 
 class ComponentEngine(Engine):
     """The system's components as runtimes of ``runtime_cls`` (``runtime_cls(component, options)``)."""

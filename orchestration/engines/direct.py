@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 
 from .base import StepFailure
-from .components import ComponentEngine
+from .components import ComponentEngine, Runtime
 
 
-class DirectRuntime:
+class DirectRuntime(Runtime):
     """A component as its block, in-process."""
 
     def __init__(self, component, options: dict):

@@ -9,10 +9,10 @@ import numpy as np
 
 from ..fmu import ComponentError, FMUArchive, FMUComponent
 from .base import StepFailure
-from .components import ComponentEngine
+from .components import ComponentEngine, Runtime
 
 
-class FMPyRuntime:
+class FMPyRuntime(Runtime):
     """A component as an FMU instance."""
 
     def __init__(self, component, options: dict):
