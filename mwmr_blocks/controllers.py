@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from .block import Sampler, State, StepOut, names
-from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows
+from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows, saturate
 from .params import ControllerParams, ESOParams, RobotParams
 from .plant import WHEELS
 from .registry import CONTROL_LAWS
@@ -63,8 +63,7 @@ class ESO:
 
     def drive(self, tau: Vec) -> Vec:
         """``M^-1 sat(tau)`` of (32) for the commanded torque ``tau`` (saturated here)."""
-        tau_max = self.robot.tau_max
-        return matvec4(self._M_inv, [min(max(x, -tau_max), tau_max) for x in tau])
+        return matvec4(self._M_inv, saturate(tau, self.robot.tau_max))
 
     def derivative(self, w_hat: Vec, f_hat: Vec, w: Vec, drive: Vec) -> tuple[Vec, Vec]:
         """Right-hand side of (32) for ``(w_hat, f_hat)``; ``drive`` is :meth:`drive` of the held torque."""

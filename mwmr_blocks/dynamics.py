@@ -45,8 +45,14 @@ def friction_matrix(robot: RobotParams) -> np.ndarray:
 
 
 def rows(matrix: np.ndarray) -> Matrix:
-    """A matrix as a tuple of rows of Python floats (for :func:`matvec4`)."""
+    """A matrix as a tuple of rows of Python floats (for :func:`matvec3`, :func:`matvec4`)."""
     return tuple(tuple(r) for r in np.asarray(matrix, dtype=float).tolist())
+
+
+def matvec3(m: Matrix, v: Sequence[float]) -> list[float]:
+    """``m @ v`` on floats for a matrix of three columns (a body-velocity vector ``v``, e.g. ``J+ v`` of (2))."""
+    v1, v2, v3 = v
+    return [a * v1 + b * v2 + c * v3 for a, b, c in m]
 
 
 def matvec4(m: Matrix, v: Sequence[float]) -> list[float]:

@@ -8,7 +8,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .block import Block, State, StepOut
-from .dynamics import integrate, rows
+from .dynamics import integrate, matvec3, rows
 from .kinematics import jacobian, jacobian_pinv, world_velocity
 from .params import LeaderParams, RobotParams
 from .plant import BODY_VELOCITY, POSE, WHEELS
@@ -50,8 +50,7 @@ class Leader(Block):
         if self._paper:
             c = math.cos(self.params.omega_ref * t)
             return [m + c * a for m, a in zip(self._w_mean, self._w_amp)]
-        v = self.body_velocity(t)
-        return [a * v[0] + b * v[1] + c * v[2] for a, b, c in self._J_pinv]
+        return matvec3(self._J_pinv, self.body_velocity(t))
 
     def body_velocity(self, t: float) -> list[float]:
         """``v(t)``: ``J w(t)`` of (47) and (1), the profile callable, or the body-velocity formula."""

@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .block import Sampler, State, StepOut, names
-from .dynamics import rows
+from .dynamics import matvec3, rows
 from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
@@ -117,11 +117,6 @@ class FormationMPC(Sampler):
             "dual": np.zeros(0),
         }
 
-    def _wheel_speeds(self, v: Sequence[float]) -> list[float]:
-        """``J+ v`` of (2) on floats."""
-        v1, v2, v3 = v
-        return [a * v1 + b * v2 + c * v3 for a, b, c in self._J_pinv]
-
     def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         leader_pose, v_l, follower_pose = u[0:3], u[3:6], u[6:9]
         x = relative_state(leader_pose, follower_pose)  # (14)
@@ -129,7 +124,7 @@ class FormationMPC(Sampler):
         result = self.solve_qp(x, u_prev, v_l, state["primal"], state["dual"])
         du = result.du[:3].tolist()
         u_k = [a + b for a, b in zip(u_prev.tolist(), du)]
-        w_d = self._wheel_speeds([a + b for a, b in zip(v_l, u_k)])
+        w_d = matvec3(self._J_pinv, [a + b for a, b in zip(v_l, u_k)])
         w_d_dot = self._wd_dot(w_d, state, v_l)
         values = [*w_d, *w_d_dot, *u_k, *du, *x.tolist(),
                   float(result.status), float(result.iterations), float(result.solve_time)]
@@ -156,7 +151,7 @@ class FormationMPC(Sampler):
         if state["has_prev"] > 0:
             w_d_prev = state["w_d_prev"].tolist()
         elif p.wd_dot_first == "backward":
-            w_d_prev = self._wheel_speeds([a + b for a, b in zip(v_l, state["u_prev"].tolist())])
+            w_d_prev = matvec3(self._J_pinv, [a + b for a, b in zip(v_l, state["u_prev"].tolist())])
         else:
             return [0.0] * 4
         return [(a - b) / p.Ts for a, b in zip(w_d, w_d_prev)]

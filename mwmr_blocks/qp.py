@@ -133,12 +133,10 @@ class Repeated:
     def of(cls, problem: MPCProblem) -> "Repeated":
         rep_x, rep_u = _layout(problem.nx, problem.nu, problem.Np)[:2]
         src = (problem.q, problem.p, problem.x_ref, problem.u_max, problem.du_max, problem.x_min, problem.x_max)
-        q, p, x_ref, u_max, du_max, x_min, x_max = (v[rep_x if k in (0, 2, 5, 6) else rep_u] for k, v in enumerate(src))
+        q, x_ref, x_min, x_max = (v[rep_x] for v in (problem.q, problem.x_ref, problem.x_min, problem.x_max))
+        p, u_max, du_max = (v[rep_u] for v in (problem.p, problem.u_max, problem.du_max))
         state_bounds = bool(np.isfinite(problem.x_min).any() or np.isfinite(problem.x_max).any())
         return cls(q, p, x_ref, u_max, du_max, x_min, x_max, src, state_bounds, 2.0 * q, 2.0 * p, -du_max)
-
-
-_FIELDS = ("q", "p", "x_ref", "u_max", "du_max", "x_min", "x_max")
 
 
 def repeated(problem: MPCProblem) -> Repeated:
