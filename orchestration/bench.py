@@ -179,51 +179,48 @@ def fmi_overhead_us(paper: dict) -> float:
     return (paper["fmpy_loop_s"] - paper["direct_loop_s"]) / paper["component_steps"] * 1e6
 
 
-def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=None) -> dict:
-    """The formation scenario (h = 0.01 s) with n followers through both engines, side by side: the real-time
-    factor of the stepping loop (simulated time / loop wall time; loading and initialising n x 3 + 1
-    components is reported apart as ``setup_s``)."""
+def formation_runs(ns, stop_time: float, engines=("fmpy",), fmu_dir=None, **run_options):
+    """Yield ``(n, engine, result)`` of the formation scenario with ``n`` followers for every ``n`` of ``ns`` and
+    every engine, one set of extracted FMUs for all; a failed run raises (a benchmark of a failure means
+    nothing)."""
     from .master import prepare_archives, run
     from .scenarios import formation
 
-    out: dict = {}
     archives = prepare_archives(formation(1), fmu_dir)
     try:
         for n in ns:
             system = formation(n).with_overrides(stop_time=stop_time)
-            entry: dict = {"rtf": {}, "loop_s": {}, "setup_s": {}}
-            for engine in ("fmpy", "direct"):
+            for engine in engines:
                 r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False,
-                        keep_every=int(round(stop_time / system.step)))
+                        **run_options)
                 if not r.ok:
-                    raise RuntimeError(f"followers run n={n} ({engine}) failed: {r.status}")
-                entry["rtf"][engine] = stop_time / r.loop_time
-                entry["loop_s"][engine] = r.loop_time
-                entry["setup_s"][engine] = r.wall_time - r.loop_time
-            out[str(n)] = entry
+                    raise RuntimeError(f"formation run n={n} ({engine}) failed: {r.status}")
+                yield n, engine, r
     finally:
         for a in archives.values():
             a.cleanup()
+
+
+def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=None) -> dict:
+    """The formation scenario (h = 0.01 s) with n followers through both engines, side by side: the real-time
+    factor of the stepping loop (simulated time / loop wall time; loading and initialising n x 3 + 1
+    components is reported apart as ``setup_s``)."""
+    from .scenarios import PAPER_STEP
+
+    out: dict = {}
+    for n, engine, r in formation_runs(ns, stop_time, ("fmpy", "direct"), fmu_dir,
+                                       keep_every=int(round(stop_time / PAPER_STEP))):
+        entry = out.setdefault(str(n), {"rtf": {}, "loop_s": {}, "setup_s": {}})
+        entry["rtf"][engine] = stop_time / r.loop_time
+        entry["loop_s"][engine] = r.loop_time
+        entry["setup_s"][engine] = r.wall_time - r.loop_time
     return out
 
 
 def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir=None) -> dict:
     """The formation scenario with n followers (FMU engine): wall time per simulated second."""
-    from .master import prepare_archives, run
-    from .scenarios import formation
-
-    out = {}
-    archives = prepare_archives(formation(1), fmu_dir)
-    try:
-        for n in ns:
-            system = formation(n).with_overrides(stop_time=stop_time)
-            r = run(system, engine="fmpy", archives=archives, progress=False)
-            if not r.ok:
-                raise RuntimeError(f"scaling run n={n} failed: {r.status}")
-            out[str(n)] = {"wall_s": r.wall_time, "wall_per_sim_s": r.wall_time / stop_time}
-    finally:
-        for a in archives.values():
-            a.cleanup()
+    out = {str(n): {"wall_s": r.wall_time, "wall_per_sim_s": r.wall_time / stop_time}
+           for n, _, r in formation_runs(ns, stop_time, fmu_dir=fmu_dir)}
     n = np.array([int(k) for k in out])
     w = np.array([v["wall_per_sim_s"] for v in out.values()])
     slope, intercept = np.polyfit(n, w, 1)
