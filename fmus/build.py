@@ -17,9 +17,11 @@ and ``resources/mwmr_build.json`` with a hash of the sources it was built from (
 from __future__ import annotations
 
 import ast
+import compileall
 import hashlib
 import json
 import os
+import py_compile
 import re
 import shutil
 import tempfile
@@ -238,6 +240,18 @@ def _stage_package(stage: Path, name: str, package: str) -> Path:
     return root
 
 
+def _bytecode(root: Path) -> dict[str, bytes]:
+    """The private package's bytecode, ``resources/<package>/**/__pycache__/*.pyc`` (pythonfmu's builder leaves
+    ``__pycache__`` out): every instantiation in the building Python's version then loads instead of compiling
+    (a quarter of a cold instantiation; under valgrind seconds).  The files are checked-hash pycs, used only
+    while the source beside them hashes the same, so an edited resources folder is compiled afresh; another
+    Python version ignores them (the file names carry its tag)."""
+    if not compileall.compile_dir(root, quiet=2, invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH):
+        raise BuildError(f"the FMU code in {root} does not compile")
+    return {f"resources/{pyc.relative_to(root.parent).as_posix()}": pyc.read_bytes()
+            for pyc in sorted(root.rglob("__pycache__/*.pyc"))}
+
+
 def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None) -> Path:
     """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the native
     library fixed (:mod:`fmus.native`), the model description completed."""
@@ -266,7 +280,8 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
                           indent=1).encode()
         _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, model).encode("utf-8"),
-                       BUILD_INFO: info, f"resources/{name}.py": _shim(name, package).encode(), binary: library})
+                       BUILD_INFO: info, f"resources/{name}.py": _shim(name, package).encode(), binary: library,
+                       **_bytecode(root)})
         target = out_dir / fmu.name
         partial = out_dir / f".{fmu.name}.{os.getpid()}.tmp"  # same file system: the rename is atomic
         shutil.copyfile(fmu, partial)

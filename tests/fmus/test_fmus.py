@@ -374,3 +374,26 @@ def test_fmu_requirements_come_from_the_project(fmu_paths):
     assert fmu_requirements() == expected and len(expected) == len(FMU_RUNTIME_PACKAGES)
     with zipfile.ZipFile(next(iter(fmu_paths.values()))) as z:
         assert z.read("resources/requirements.txt").decode().split() == expected
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_fmu_bytecode_matches_its_sources(fmu, fmu_paths):
+    """Every module of the private package comes with a checked-hash pyc of the source beside it (the header's
+    hash is importlib's hash of that very source), so an instantiation loads and never compiles it."""
+    import importlib.util
+    import sys
+
+    package = private_package(fmu, source_hash())
+    tag = sys.implementation.cache_tag
+    with zipfile.ZipFile(fmu_paths[fmu]) as z:
+        names = set(z.namelist())
+        sources = sorted(n for n in names if n.startswith(f"resources/{package}/") and n.endswith(".py"))
+        assert len(sources) >= 10, sources
+        for src in sources:
+            head, base = src.rsplit("/", 1)
+            pyc = f"{head}/__pycache__/{base[:-3]}.{tag}.pyc"
+            assert pyc in names, f"{fmu}: {pyc} is missing"
+            data = z.read(pyc)
+            assert data[:4] == importlib.util.MAGIC_NUMBER, pyc
+            assert int.from_bytes(data[4:8], "little") == 0b11, f"{pyc} is not a checked-hash pyc"
+            assert data[8:16] == importlib.util.source_hash(z.read(src)), f"{pyc} was compiled from another source"
