@@ -16,6 +16,11 @@ import numpy as np
 BATCH = 1024
 
 
+def format_rows(rows: np.ndarray) -> str:
+    """CSV lines of float rows, every value as ``repr`` (the shortest text that reads back to the same float)."""
+    return "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
+
+
 def main(path: str, width: int) -> int:
     # the run decides when to stop (it handles SIGINT/SIGTERM and then closes our stdin): a Ctrl-C sent to the
     # terminal's whole process group must not cut the file short
@@ -32,8 +37,7 @@ def main(path: str, width: int) -> int:
             if len(data) % row_bytes:
                 print(f"csvwriter: {len(data)} bytes is not a whole number of rows of {width}", file=sys.stderr)
                 return 1
-            rows = np.frombuffer(data, dtype="<f8").reshape(-1, width).tolist()
-            out.write("".join(",".join(map(repr, r)) + "\n" for r in rows))
+            out.write(format_rows(np.frombuffer(data, dtype="<f8").reshape(-1, width)))
 
 
 if __name__ == "__main__":

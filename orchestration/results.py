@@ -25,6 +25,8 @@ from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
 from .chains import CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
+from .csvwriter import BATCH as CSV_BATCH
+from .csvwriter import format_rows
 from .status import RunStatus
 from .system import Component, Connection, System
 
@@ -257,10 +259,9 @@ def write_csv(result, path: Path) -> None:
     renamed into place, so the file is either the whole new one or not there."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time", *result.columns])
-        for row in result.data:
-            w.writerow([repr(float(x)) for x in row])
+        fh.write(",".join(["time", *result.columns]) + "\n")
+        for start in range(0, len(result.data), CSV_BATCH):
+            fh.write(format_rows(np.asarray(result.data[start:start + CSV_BATCH], dtype=float)))
     os.replace(tmp, path)
 
 
