@@ -374,8 +374,10 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
         if scheduler:
             client = Client(scheduler)
         else:
+            # the dashboard on a free port: dashboard_address=None does not turn it off (dask/distributed#8136),
+            # and a second cluster on the machine would warn that port 8787 is taken
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+                                   dashboard_address=":0")
             client = Client(cluster)
         try:
             futures = {client.submit(run_case, spec_dict, c, fmu_dir, key=f"case-{c['id']}", pure=False): c

@@ -28,13 +28,25 @@ def fmu_dir(fmu_paths):
 
 
 @pytest.fixture(scope="module")
-def first_sweep(tmp_path_factory, fmu_dir):
+def scheduler():
+    """One dask cluster (two worker processes) for the module's sweeps after the first, which starts its own
+    LocalCluster as ``mwmr sweep`` does by default (the CLI test below starts one too): starting a cluster
+    costs seconds, and a long-lived scheduler given by address is the other way users run sweeps."""
+    from dask.distributed import LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+    yield cluster.scheduler_address
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def first_sweep(tmp_path_factory, fmu_dir, scheduler):
     out = tmp_path_factory.mktemp("sweep")
     spec = spec_from_dict(SPEC, "<test>")
-    # first a part of the campaign, as if interrupted ...
+    # first a part of the campaign, as if interrupted (its own LocalCluster) ...
     part = sweep(spec, out, workers=2, limit=5, fmu_dir=fmu_dir, progress=False)
-    # ... then the whole of it into the same folder: it resumes
-    full = sweep(spec, out, workers=2, fmu_dir=fmu_dir, progress=False)
+    # ... then the whole of it into the same folder, on the running cluster: it resumes
+    full = sweep(spec, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     return out, part, full
 
 
@@ -62,28 +74,29 @@ def test_a_failing_case_is_recorded_and_the_others_finish(first_sweep):
     assert (out / "figures" / "metric_distributions.png").exists()
 
 
-def test_resume_runs_only_the_missing_cases(first_sweep, fmu_dir):
+def test_resume_runs_only_the_missing_cases(first_sweep, fmu_dir, scheduler):
     out, part, full = first_sweep
     assert (part["ran"], part["skipped"]) == (5, 0)
     assert (full["ran"], full["skipped"]) == (3, 5)
     # a case lost (never written) is run again, and only that one
     victim = sorted((out / "cases").glob("*.json"))[2]
     victim.unlink()
-    again = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False, keep_failed=True)
+    again = sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False,
+                  keep_failed=True)
     assert (again["ran"], again["skipped"]) == (1, 7)
     assert len(_rows(out / "summary.csv")) == 8
     # without --keep-failed the failed case is retried (and fails again, with its reason)
-    retry = sweep(spec_from_dict(SPEC, "<test>"), out, workers=1, fmu_dir=fmu_dir, progress=False)
+    retry = sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     assert (retry["ran"], retry["skipped"], retry["failed_total"]) == (1, 7, 1)
 
 
-def test_resume_under_other_settings_runs_the_cases_again(first_sweep, fmu_dir, tmp_path):
+def test_resume_under_other_settings_runs_the_cases_again(first_sweep, fmu_dir, tmp_path, scheduler):
     import shutil
 
     out = tmp_path / "copy"
     shutil.copytree(first_sweep[0], out)
     spec = spec_from_dict(SPEC, "<test>")
-    other = sweep(spec, out, workers=1, fmu_dir=fmu_dir, progress=False, limit=2, stop_time=0.3)
+    other = sweep(spec, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=2, stop_time=0.3)
     assert (other["ran"], other["skipped"]) == (2, 0)
     rows = _rows(out / "summary.csv")
     assert len(rows) == 2  # the summary holds this campaign's cases only
@@ -94,10 +107,12 @@ def test_resume_under_other_settings_runs_the_cases_again(first_sweep, fmu_dir, 
     assert ids_05.isdisjoint(ids_03) and {r["id"] for r in rows} == ids_03
 
 
-def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir):
+def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir, scheduler):
+    """The same spec and seed on workers that already ran other cases: the same summary as the first campaign
+    (whose cases ran partly on a fresh cluster)."""
     out, _, _ = first_sweep
     other = tmp_path / "again"
-    sweep(spec_from_dict(SPEC, "<test>"), other, workers=2, fmu_dir=fmu_dir, progress=False)
+    sweep(spec_from_dict(SPEC, "<test>"), other, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]  # noqa: E731
     assert strip(_rows(other / "summary.csv")) == strip(_rows(out / "summary.csv"))
 
