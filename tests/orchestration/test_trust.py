@@ -106,12 +106,15 @@ def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_pat
 
 def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
     """Peak RSS of a run 10 x as long (direct engine, so that the test stays short) within 1.3 x (the
-    benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs)."""
+    benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs).  Without figures: the loop and
+    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); keeping
+    every row of the 800 s run would take 1.6 x the shorter run's peak."""
     peaks = {}
     for stop in (80, 800):
         proc = subprocess.run([sys.executable, "-m", "tests.orchestration.peak_rss", "run", "paper", "--engine",
                                "direct", "--stop-time", str(stop), "--out", str(tmp_path / f"r{stop}"), "--fmu-dir",
-                               _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True, cwd=ROOT)
+                               _fmu_dir(fmu_paths), "--quiet", "--no-figures"], capture_output=True, text=True,
+                              cwd=ROOT)
         res = json.loads(proc.stdout.splitlines()[-1])
         assert res["exit"] == 0, proc.stderr
         peaks[stop] = res["peak_rss"]
