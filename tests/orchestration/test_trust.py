@@ -27,6 +27,16 @@ def _wait_for(path: Path, timeout: float = 60.0):
         time.sleep(0.05)
 
 
+def _wait_for_rows(out: Path, timeout: float = 60.0):
+    """Until the run in ``out`` has handed its first chunk of rows to the CSV writer (the temporary results.csv
+    holds more than its header): the run is stepping."""
+    end = time.monotonic() + timeout
+    while not any(p.stat().st_size > 4096 for p in out.glob(".results.csv.*.tmp")):
+        if time.monotonic() > end:
+            raise AssertionError(f"no rows reached {out}/results.csv")
+        time.sleep(0.05)
+
+
 def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
     out = tmp_path / "out"
     first = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "30", "--out", str(out), "--fmu-dir",
@@ -58,7 +68,7 @@ def test_a_signal_stops_the_run_keeps_a_partial_result_and_cleans_up(tmp_path, f
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "TMPDIR": str(work)})
     _wait_for(out / ".mwmr-run.lock")
-    time.sleep(1.5)  # well into the simulated hour
+    _wait_for_rows(out)  # well into the simulated hour
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == code, stderr
@@ -129,7 +139,7 @@ def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fm
                              _fmu_dir(fmu_paths), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
     _wait_for(out / ".mwmr-run.lock")
-    time.sleep(1.5)
+    _wait_for_rows(out)
     os.killpg(proc.pid, signal.SIGINT)
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
