@@ -203,17 +203,6 @@ def inequality_rows(problem: MPCProblem, x_free: np.ndarray, Phi: np.ndarray) ->
             np.concatenate([u_max - u_prev, r.x_max - x_free]))
 
 
-def objective(problem: MPCProblem, du: np.ndarray) -> float:
-    """The cost (23) of an increment sequence, by simulating the model (independent of the condensing)."""
-    x, u, cost = problem.x0, problem.u_prev, 0.0
-    for j in range(problem.Np):
-        d = du[j * problem.nu:(j + 1) * problem.nu]
-        u = u + d
-        x = problem.A_d @ x + problem.B_d @ u
-        cost += float(np.sum(problem.q * (x - problem.x_ref) ** 2) + np.sum(problem.p * d**2))
-    return cost
-
-
 def fallback(problem: MPCProblem, status_text: str, iterations: int, solve_time: float) -> QPResult:
     """The documented fallback of a failed solve: ``du = 0``, i.e. hold ``u(k-1)``."""
     return QPResult(np.zeros(problem.n_var), STATUS_FAILED, status_text, iterations, solve_time)

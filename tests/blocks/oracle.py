@@ -122,3 +122,15 @@ def controller_step(p: ControllerParams, state: dict, w_d, w_d_dot, w, dt):
             new["f_hat"] = new["f_hat"] + h * g.varsigma1 * s
     new["e2"] = e2 + dt * e1
     return new, np.concatenate((tau, f_hat, s, e1, e2))
+
+
+def objective(problem, du: np.ndarray) -> float:
+    """The cost (23) of an increment sequence of an ``mwmr_blocks.qp.MPCProblem``, by simulating the model
+    step by step (independent of the condensing the QP back ends solve)."""
+    x, u, cost = problem.x0, problem.u_prev, 0.0
+    for j in range(problem.Np):
+        d = du[j * problem.nu:(j + 1) * problem.nu]
+        u = u + d
+        x = problem.A_d @ x + problem.B_d @ u
+        cost += float(np.sum(problem.q * (x - problem.x_ref) ** 2) + np.sum(problem.p * d**2))
+    return cost

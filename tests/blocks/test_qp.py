@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from mwmr_blocks import MPCParams, build_problem, make_backend
-from mwmr_blocks.qp import STATUS_FAILED, STATUS_SOLVED, condensed_cost, inequality_rows, objective
+from mwmr_blocks.qp import STATUS_FAILED, STATUS_SOLVED, condensed_cost, inequality_rows
 
 from .conftest import random_problems
+from .oracle import objective
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker
 pytestmark = pytest.mark.xdist_group("test_qp")
