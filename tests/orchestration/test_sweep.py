@@ -30,8 +30,8 @@ def fmu_dir(fmu_paths):
 @pytest.fixture(scope="module")
 def scheduler():
     """One dask cluster (two worker processes) for the module's sweeps after the first, which starts its own
-    LocalCluster as ``mwmr sweep`` does by default (the CLI test below starts one too): starting a cluster
-    costs seconds, and a long-lived scheduler given by address is the other way users run sweeps."""
+    LocalCluster as ``mwmr sweep`` does by default: starting a cluster costs seconds, and a long-lived scheduler
+    given by address (``--scheduler``) is the other way users run sweeps."""
     from dask.distributed import LocalCluster
 
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
@@ -177,7 +177,9 @@ def test_limit_never_expands_more_cases_than_it_runs():
     assert cases == list(itertools.islice(expand(spec), 2))
 
 
-def test_cli_sweep_input_errors_exit_2_and_all_failed_exits_1(tmp_path, fmu_dir):
+def test_cli_sweep_input_errors_exit_2_and_all_failed_exits_1(tmp_path, fmu_dir, scheduler):
+    """Exit 2 for a bad spec, before any cluster; exit 1 when every case failed (on the running cluster, given
+    by --scheduler: the first sweep above covers the LocalCluster a sweep starts by default)."""
     import subprocess
     import sys
 
@@ -189,6 +191,28 @@ def test_cli_sweep_input_errors_exit_2_and_all_failed_exits_1(tmp_path, fmu_dir)
     assert proc.returncode == 2 and "lo must be below hi" in proc.stderr
     failing = tmp_path / "failing.toml"
     failing.write_text('[sweep]\nbase = "paper"\nstop_time = 0.2\n[vary]\nmass_scale = [-1.0]\n')
-    proc = subprocess.run([*cmd, str(failing), "--workers", "1", "--out", str(tmp_path / "f"), "--fmu-dir",
+    proc = subprocess.run([*cmd, str(failing), "--scheduler", scheduler, "--out", str(tmp_path / "f"), "--fmu-dir",
                            str(fmu_dir), "--quiet"], capture_output=True, text=True)
     assert proc.returncode == 1 and "every case failed" in proc.stderr
+
+
+def test_cli_sweep_hands_its_options_to_the_sweep(tmp_path, monkeypatch, capsys):
+    """Every option of `mwmr sweep` reaches sweep() as written (the runs themselves are tested above)."""
+    from orchestration import cli
+    from orchestration import sweep as sweep_module
+
+    seen = {}
+
+    def fake(spec, out, **kwargs):
+        seen.update(kwargs, out=out, name=spec.name)
+        return {"cases": 1, "ran": 1, "skipped": 0, "failed_total": 0, "ok_total": 1, "wall_time_s": 0.0,
+                "summary": str(out / "summary.csv")}
+
+    monkeypatch.setattr(sweep_module, "sweep", fake)
+    spec = tmp_path / "s.toml"
+    spec.write_text('[sweep]\nname = "opts"\nbase = "paper"\n[vary]\nmass_scale = [1.0]\n')
+    code = cli.main(["sweep", str(spec), "--workers", "3", "--limit", "4", "--stop-time", "0.5", "--keep-failed",
+                     "--out", str(tmp_path / "o"), "--fmu-dir", str(tmp_path / "f"), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    assert seen == {"scheduler": None, "workers": 3, "limit": 4, "stop_time": 0.5, "fmu_dir": str(tmp_path / "f"),
+                    "progress": False, "keep_failed": True, "out": tmp_path / "o", "name": "opts"}
