@@ -29,37 +29,12 @@ TAU_MAX_DEFAULT = 50.0
 CONVERGENCE_THRESHOLD = 0.05
 
 
-def param(
-    default: Any,
-    *,
-    unit: str,
-    symbol: str,
-    eq: str,
-    doc: str,
-    lo: float | None = None,
-    hi: float | None = None,
-    lo_open: bool = False,
-    hi_open: bool = False,
-    length: int | None = None,
-    choices: tuple[str, ...] | None = None,
-    allow_inf: bool = False,
-    integer: bool = False,
-):
-    """A dataclass field with the metadata used for documentation and validation."""
-    meta = dict(
-        unit=unit,
-        symbol=symbol,
-        eq=eq,
-        doc=doc,
-        lo=lo,
-        hi=hi,
-        lo_open=lo_open,
-        hi_open=hi_open,
-        length=length,
-        choices=choices,
-        allow_inf=allow_inf,
-        integer=integer,
-    )
+def param(default: Any, *, unit: str, symbol: str, eq: str, doc: str, lo: float | None = None,
+          hi: float | None = None, lo_open: bool = False, hi_open: bool = False, length: int | None = None,
+          choices: tuple[str, ...] | None = None, allow_inf: bool = False, integer: bool = False):
+    """A dataclass field with the metadata used for documentation and validation (every keyword argument)."""
+    meta = {"unit": unit, "symbol": symbol, "eq": eq, "doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open,
+            "hi_open": hi_open, "length": length, "choices": choices, "allow_inf": allow_inf, "integer": integer}
     return field(default=default, metadata=meta)
 
 
