@@ -11,7 +11,8 @@ from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
-from .results import SHORT_REASONS, atomic_write_text, write_run
+from .outdir import atomic_write_text
+from .results import SHORT_REASONS, write_run
 from .scenarios import PAPER_STOP, resolve
 
 HEADER = ("controller", "metric", "wheel1", "wheel2", "wheel3", "wheel4")

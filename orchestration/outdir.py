@@ -27,6 +27,17 @@ class FolderInUse(OutputFolderError):
         super().__init__(f"{folder} is in use by another mwmr run (pid {pid}); wait for it or choose another --out")
 
 
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary name in the same folder, flushed to disk and renamed into
+    place: the file is the whole new text or the old file, also after a crash."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
 def check(folder: Path) -> Path:
     """``folder``, made if missing; OutputFolderError if it is a file or not writable."""
     folder = Path(folder)

@@ -27,6 +27,7 @@ from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 from .chains import CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
 from .csvwriter import BATCH as CSV_BATCH
 from .csvwriter import format_rows
+from .outdir import atomic_write_text
 from .status import RunStatus
 from .system import Component, Connection, System
 
@@ -262,13 +263,6 @@ def write_csv(result, path: Path) -> None:
         fh.write(",".join(["time", *result.columns]) + "\n")
         for start in range(0, len(result.data), CSV_BATCH):
             fh.write(format_rows(np.asarray(result.data[start:start + CSV_BATCH], dtype=float)))
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary name in the same folder (an atomic rename)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
     os.replace(tmp, path)
 
 

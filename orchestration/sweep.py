@@ -41,6 +41,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from .outdir import atomic_write_text
 from .progress import Progress
 
 #: Varied quantities: name -> (kind, what it changes).  Scales multiply the true plant parameters (the
@@ -296,16 +297,6 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
     return row
 
 
-# ------------------------------------------------------------------------------------------------
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def finished_rows(out: Path) -> dict[str, dict]:
     rows = {}
     for f in sorted((out / "cases").glob("*.json")):
@@ -334,7 +325,7 @@ def write_summary(out: Path, rows: list[dict]) -> Path:
     for r in rows:
         w.writerow({k: ("" if v is None else v) for k, v in r.items()})
     path = out / "summary.csv"
-    _atomic_write(path, buf.getvalue())
+    atomic_write_text(path, buf.getvalue())
     return path
 
 
@@ -360,7 +351,7 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     cases = list(expand(spec, limit))
     done = finished_rows(out)
     todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]
-    _atomic_write(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
+    atomic_write_text(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
     from fmus.build import resolve_fmu_dir
 
     fmu_dir = str(resolve_fmu_dir(fmu_dir).resolve())
@@ -391,7 +382,7 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
                     row = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}, "status": "failed",
                            "success": False, "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan}
                 failures += row["status"] != "ok"
-                _atomic_write(out / "cases" / f"{row['id']}.json", json.dumps(row))
+                atomic_write_text(out / "cases" / f"{row['id']}.json", json.dumps(row))
                 done[row["id"]] = row
                 write_summary(out, list(done.values()))
                 bar.update(1)
