@@ -117,8 +117,8 @@ def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_pat
 def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
     """Peak RSS of a run 10 x as long (direct engine, so that the test stays short) within 1.3 x (the
     benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs).  Without figures: the loop and
-    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); keeping
-    every row of the 800 s run would take 1.6 x the shorter run's peak."""
+    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); the 800 s
+    run keeping every row in memory (keep_every = 1) peaks at 2.1 x the 80 s run."""
     peaks = {}
     for stop in (80, 800):
         proc = subprocess.run([sys.executable, "-m", "tests.orchestration.peak_rss", "run", "paper", "--engine",
