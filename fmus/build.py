@@ -17,13 +17,13 @@ and ``resources/mwmr_build.json`` with a hash of the sources it was built from (
 from __future__ import annotations
 
 import ast
-import compileall
 import hashlib
 import json
 import os
 import py_compile
 import re
 import shutil
+import sys
 import tempfile
 import tomllib
 import zipfile
@@ -246,10 +246,17 @@ def _bytecode(root: Path) -> dict[str, bytes]:
     (a quarter of a cold instantiation; under valgrind seconds).  The files are checked-hash pycs, used only
     while the source beside them hashes the same, so an edited resources folder is compiled afresh; another
     Python version ignores them (the file names carry its tag)."""
-    if not compileall.compile_dir(root, quiet=2, invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH):
-        raise BuildError(f"the FMU code in {root} does not compile")
-    return {f"resources/{pyc.relative_to(root.parent).as_posix()}": pyc.read_bytes()
-            for pyc in sorted(root.rglob("__pycache__/*.pyc"))}
+    out = {}
+    for py in sorted(root.rglob("*.py")):
+        # the standard place beside the source, whatever PYTHONPYCACHEPREFIX says in the building process
+        pyc = py.parent / "__pycache__" / f"{py.stem}.{sys.implementation.cache_tag}.pyc"
+        try:
+            py_compile.compile(str(py), cfile=str(pyc), doraise=True,
+                               invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+        except py_compile.PyCompileError as exc:
+            raise BuildError(f"the FMU code does not compile: {exc.msg}") from None
+        out[f"resources/{pyc.relative_to(root.parent).as_posix()}"] = pyc.read_bytes()
+    return out
 
 
 def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None) -> Path:
