@@ -111,11 +111,9 @@ def _layout(nx: int, nu: int, Np: int) -> tuple[np.ndarray, ...]:
 
 @dataclass(frozen=True)
 class Repeated:
-    """``q, p, x_ref, u_max, du_max, x_min, x_max`` repeated over the horizon, with the arrays they repeat
-    (``sources``: a problem uses them only if its own fields are these very arrays)."""
+    """``x_ref, u_max, du_max, x_min, x_max`` repeated over the horizon (and ``q``, ``p`` doubled), with the
+    arrays they repeat (``sources``: a problem uses them only if its own fields are these very arrays)."""
 
-    q: np.ndarray
-    p: np.ndarray
     x_ref: np.ndarray
     u_max: np.ndarray
     du_max: np.ndarray
@@ -136,7 +134,7 @@ class Repeated:
         q, x_ref, x_min, x_max = (v[rep_x] for v in (problem.q, problem.x_ref, problem.x_min, problem.x_max))
         p, u_max, du_max = (v[rep_u] for v in (problem.p, problem.u_max, problem.du_max))
         state_bounds = bool(np.isfinite(problem.x_min).any() or np.isfinite(problem.x_max).any())
-        return cls(q, p, x_ref, u_max, du_max, x_min, x_max, src, state_bounds, 2.0 * q, 2.0 * p, -du_max)
+        return cls(x_ref, u_max, du_max, x_min, x_max, src, state_bounds, 2.0 * q, 2.0 * p, -du_max)
 
 
 def repeated(problem: MPCProblem) -> Repeated:
