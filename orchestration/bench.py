@@ -169,8 +169,7 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
 
 def component_steps(system) -> int:
     """Component steps of a run of ``system``: each component steps every ``r``-th base step."""
-    n_steps = int(round((system.stop_time - system.start_time) / system.step))
-    return sum(n_steps // int(round(system.component_step(c) / system.step)) for c in system.components)
+    return sum(system.n_steps // system.ratio(c) for c in system.components)
 
 
 def fmi_overhead_us(paper: dict) -> float:

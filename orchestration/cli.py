@@ -90,8 +90,7 @@ def _keep_every(system, every: int) -> int:
     """Rows kept in memory for the figures: every ``every``-th, thinned to about FIGURE_ROWS."""
     from .master import FIGURE_ROWS
 
-    n = int(round((system.stop_time - system.start_time) / system.step))
-    return max(every, -(-n // FIGURE_ROWS))
+    return max(every, -(-system.n_steps // FIGURE_ROWS))
 
 
 #: Bytes of one value in results.csv (about 20 characters and a comma), for the disk-space check.
@@ -104,7 +103,7 @@ def _check_disk(system, every: int, out: Path) -> None:
 
     from .system import record_width
 
-    n_rows = int(round((system.stop_time - system.start_time) / system.step)) // every + 2
+    n_rows = system.n_steps // every + 2
     width = record_width(system)
     need = n_rows * width * CSV_BYTES_PER_VALUE
     probe = next((p for p in [out, *out.resolve().parents] if p.exists()), Path("/"))

@@ -68,7 +68,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     validate(system)
     start = _time.perf_counter()
     t0, h = system.start_time, system.step
-    n_steps = int(round((system.stop_time - t0) / h))
+    n_steps = system.n_steps
     keep_every = output_every if keep_every is None else keep_every
     need = 8 * record_width(system) * (n_steps // keep_every + 2)
     if need > MEMORY_FRACTION * _available_memory():

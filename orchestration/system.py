@@ -127,6 +127,15 @@ class System:
     def component_step(self, c: Component) -> float:
         return self.step if c.step is None else c.step
 
+    def ratio(self, c: Component) -> int:
+        """Base steps per communication step of component ``c`` (a whole number: :func:`validate`)."""
+        return int(round(self.component_step(c) / self.step))
+
+    @property
+    def n_steps(self) -> int:
+        """Base steps of a run: from the start to the stop time, rounded to a whole number of steps ``h``."""
+        return int(round((self.stop_time - self.start_time) / self.step))
+
     def step_order(self) -> list[Component]:
         """Components in Gauss-Seidel order (explicit ``order``, else by :data:`DEFAULT_ORDER`)."""
         if self.order:

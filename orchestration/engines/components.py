@@ -63,7 +63,7 @@ class ComponentEngine(Engine):
                     src = index[conn.src]
                     src_pos.append(self.offsets[src] + rts[src].outputs.index(conn.src_var))
             self.wiring.append((np.array(dst_pos, dtype=int), np.array(src_pos, dtype=int)))
-        self.ratios = [int(round(system.component_step(c) / system.step)) for c in self.order]
+        self.ratios = [system.ratio(c) for c in self.order]
         self.inputs = []
         for c, rt in zip(self.order, rts):
             vec = np.zeros(len(rt.inputs))
