@@ -61,7 +61,7 @@ def paper_qp_sequence(stop_time: float | None = None) -> list[tuple]:
     if stop_time is not None:
         system = system.with_overrides(stop_time=stop_time)
     r = run(system, engine="direct", progress=False)
-    ratio = int(round(0.1 / system.step))
+    ratio = system.ratio(system.component("mpc1"))  # base steps per MPC sample (Ts / h)
     rows = range(0, len(r.time) - 1, ratio)
     x = np.column_stack([sampled(r, f"mpc1.{v}") for v in ("lx", "ly", "theta_e")])
     u = np.column_stack([sampled(r, f"mpc1.u{i}") for i in (1, 2, 3)])
