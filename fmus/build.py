@@ -61,6 +61,8 @@ def fmu_requirements() -> list[str]:
         deps = [r for r in requires("mwmr-fmi") or [] if ";" not in r]
     name = lambda req: re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].strip().lower()  # noqa: E731
     return [d.split("#")[0].strip() for d in deps if name(d) in FMU_RUNTIME_PACKAGES]
+
+
 BUILD_INFO = "resources/mwmr_build.json"
 _XSD_INF = {"inf": "INF", "-inf": "-INF"}
 #: Order of the children of fmiModelDescription in the FMI 2.0 schema.

@@ -31,6 +31,7 @@ from .outdir import atomic_write_text
 from .status import RunStatus
 from .system import Component, Connection, System
 
+
 @dataclass
 class RunResult:
     """Recorded outputs (``data[:, 0]`` is time) with the run's status."""

@@ -28,10 +28,10 @@ for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP)):
     ET.register_namespace(prefix, uri)
 
 
-
 #: The name of every component's inline parameter set (the OSP convention): ecos applies one named set, at
 #: ``init(parameter_set=...)``, to every component that holds a set of that name; libcosim applies them all.
 PARAMETER_SET = "initialValues"
+
 
 def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
