@@ -7,24 +7,20 @@ block from them; everything else is here, once:
   metadata; vectors as ``name_1..name_n``; choices as String, integers as Integer), inputs and outputs
   from the block's names with the units and descriptions of :data:`fmus.variables.SIGNALS`;
 - lifecycle: parameters are validated when initialisation ends (``fmi2ExitInitializationMode``), inputs
-  before every step, and the call sequence is checked (pythonfmu's C++ wrapper checks none of it);
-- errors: pythonfmu turns every Python exception into ``fmi2Fatal`` *and frees the Python object*, after
-  which any further call on the instance touches freed memory.  So no method here ever raises.  ``do_step``
-  reports a failure as ``fmi2Discard`` (returning False) with an ``fmi2Error`` log message.  pythonfmu
-  ignores the result of ``exit_initialization_mode``: an invalid parameter is logged there with status
-  error (the message names the FMU variable, the value and the allowed range) and every later
-  ``fmi2DoStep`` is refused with ``fmi2Discard``.  Wrongly typed get/set calls and undecodable states are
-  logged with status error and change nothing;
+  before every step; the call sequence, value references, types and causalities are checked by the native
+  FMI layer (``fmus/csrc``) before a call reaches this object;
+- errors: the native layer turns a Python exception into ``fmi2Error`` with its message.  An invalid
+  parameter raises :class:`InitialisationError` from ``exit_initialization_mode`` (the message names the FMU
+  variable, the value and the allowed range); ``do_step`` reports a step it refuses (an input or step size the
+  block does not accept) by returning False (``fmi2Discard``) with an ``fmi2Error`` log message; an
+  undecodable or foreign state raises from ``_fmu_state_from_bytes``/``_set_fmu_state``, the instance unchanged;
 - state: ``_get_fmu_state``/``_set_fmu_state`` save the block's full state (ESO estimates, adaptive gains,
   integrals, u(k-1), the QP warm start), the parameters, inputs, outputs and lifecycle flags, JSON-safe.
 """
 
 from __future__ import annotations
 
-import ctypes
 import json
-import math
-import os
 import traceback
 from typing import Any
 
@@ -38,9 +34,11 @@ from .variables import INTEGER_SIGNALS, check_name, check_unit
 
 #: Version of the saved FMU state layout.
 STATE_VERSION = 1
-#: pythonfmu 0.7.0 hands every slave the address of its C++ logger (``PyLogger``: a vtable pointer, then
-#: ``bool debugLogging_`` at this offset), which drops every message while the host's ``loggingOn`` is false.
-LOGGER_FLAG_OFFSET = 8
+
+
+class InitialisationError(ValueError):
+    """Initialisation failed (an invalid parameter): ``fmi2ExitInitializationMode`` returns fmi2Error with this
+    message."""
 
 
 class BlockSlave(Fmi2Slave):
@@ -61,7 +59,6 @@ class BlockSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._logger_flag = self._find_logger_flag(kwargs.get("logger"))
         self.description = self.DESCRIPTION
         self._vars = interface(self.MODEL.name)
         self._params = {v.name: v.parameter for v in self._vars.values() if v.parameter is not None}
@@ -97,31 +94,6 @@ class BlockSlave(Fmi2Slave):
                                 if v.causality == Fmi2Causality.output and isinstance(v, Integer)]
         #: every output is a Real: the batched read hands over the output list itself (the wrapper only reads it)
         self._all_real = len(self._real_outputs) == len(self._out_names)
-
-    # -- errors reach the host ----------------------------------------------------------------------
-    def _find_logger_flag(self, address):
-        """The ``debugLogging_`` flag of pythonfmu's C++ logger of this instance, when the FMU ships the native
-        library this project built and checked (``resources/mwmr_build.json`` names its patch), else None:
-        the object's layout is known only for that library."""
-        if not isinstance(address, int) or not address or not self.resources:
-            return None
-        try:
-            with open(os.path.join(self.resources, "mwmr_build.json")) as fh:
-                if not json.load(fh).get("native_patch"):
-                    return None
-        except (OSError, ValueError):
-            return None
-        return ctypes.c_bool.from_address(address + LOGGER_FLAG_OFFSET)
-
-    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category=None, debug=None):
-        """pythonfmu's ``log``; a warning or an error also switches the instance's logger on, so that the host
-        receives it even when it instantiated with ``loggingOn = false`` (FMI: errors must reach the host).
-        What it costs: it writes one byte of pythonfmu's C++ logger (its layout is that of the one native
-        library the build accepts), and from then on the instance reports every message, as if the host had
-        called ``fmi2SetDebugLogging(true)``; these adapters log nothing below a warning."""
-        if status.value >= Fmi2Status.warning.value and self._logger_flag is not None:
-            self._logger_flag.value = True
-        super().log(msg, status, category)
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
@@ -196,8 +168,7 @@ class BlockSlave(Fmi2Slave):
         except Exception as exc:  # an invalid parameter: initialisation fails (see the module docstring)
             self._failed = True
             self._initialized = False
-            self.log(f"{self.instance_name}: initialisation failed: {exc}", Fmi2Status.error)
-            return
+            raise InitialisationError(f"{self.instance_name}: initialisation failed: {exc}") from None
         self._initialized = True
         self._failed = False
 
@@ -262,76 +233,43 @@ class BlockSlave(Fmi2Slave):
             if self._initialized:
                 self._ensure_block()
         except Exception as exc:
-            self.log(f"{self.instance_name}: fmi2SetFMUstate refused, the instance is unchanged: {exc}",
-                     Fmi2Status.error)
             self._restore(backup)
+            raise ValueError(f"{self.instance_name}: the state is refused, the instance is unchanged: {exc}") from None
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes):
-        """Decode a serialized state; never raises (an undecodable one is refused by ``_set_fmu_state``)."""
+        """Decode a serialized state; an undecodable one raises ValueError."""
         try:
-            return json.loads(state.decode("utf-8"))
+            decoded = json.loads(state.decode("utf-8"))
         except Exception as exc:
-            return {"invalid": f"undecodable serialized state: {exc}"}
+            raise ValueError(f"undecodable serialized state: {exc}") from None
+        if not isinstance(decoded, dict) or decoded.get("version") != STATE_VERSION:
+            raise ValueError(f"not a serialized state of layout version {STATE_VERSION}")
+        return decoded
 
-    # -- typed access that never raises (pythonfmu raises TypeError on a wrongly typed call) -------------
-    def _guard(self, call: str, fn, *args):
-        try:
-            return fn(*args)
-        except Exception as exc:
-            self.log(f"{self.instance_name}: {call} refused: {exc}", Fmi2Status.error)
-            return None
-
+    # -- typed access (the native layer has checked every value reference, its type and causality) -----------
     def get_real(self, vrs):
         if self._in_init:
             self._preview_initial_outputs()
         if vrs == self._output_vrs:  # all Real outputs, in the block's order
             out = self._out
             return out if self._all_real else [out[i] for i in self._real_outputs]
-        try:
-            dicts = (self._values, self._in, self._out)
-            return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
-        except Exception:  # not a Real, or unknown: the checked path logs why
-            out = self._guard("fmi2GetReal", super().get_real, vrs)
-            return out if out is not None else [math.nan] * len(vrs)
+        dicts = (self._values, self._in, self._out)
+        return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
 
     def get_integer(self, vrs):
         if vrs == self._int_output_vrs and not self._in_init:  # all Integer outputs, in the block's order
             out = self._out
             return [int(out[i]) for i in self._int_outputs]
-        out = self._guard("fmi2GetInteger", super().get_integer, vrs)
-        return out if out is not None else [0] * len(vrs)
-
-    def get_boolean(self, vrs):
-        out = self._guard("fmi2GetBoolean", super().get_boolean, vrs)
-        return out if out is not None else [False] * len(vrs)
-
-    def get_string(self, vrs):
-        out = self._guard("fmi2GetString", super().get_string, vrs)
-        return out if out is not None else [""] * len(vrs)
+        if self._in_init:
+            self._preview_initial_outputs()
+        return super().get_integer(vrs)
 
     def set_real(self, vrs, values):
-        if vrs == self._input_vrs:  # all inputs at once (a list the wrapper made for this call)
+        if vrs == self._input_vrs:  # all inputs at once (a list the layer made for this call)
             self._in = values
             return
-        try:
-            targets = [self._real_dst[vr] for vr in vrs]
-        except (KeyError, TypeError):  # an output, not a Real, or unknown: the checked path logs why
-            self._guard("fmi2SetReal", super().set_real, vrs, values)
-            return
         dicts = (self._values, self._in)
-        for (k, n), v in zip(targets, values):
-            if k == 0 and self._initialized:  # variability "fixed": no change after initialisation
-                self.log(f"{self.instance_name}: fmi2SetReal refused: parameter {n} is fixed after initialisation",
-                         Fmi2Status.error)
-                continue
+        for vr, v in zip(vrs, values):
+            k, n = self._real_dst[vr]
             dicts[k][n] = v
-
-    def set_integer(self, vrs, values):
-        self._guard("fmi2SetInteger", super().set_integer, vrs, values)
-
-    def set_boolean(self, vrs, values):
-        self._guard("fmi2SetBoolean", super().set_boolean, vrs, values)
-
-    def set_string(self, vrs, values):
-        self._guard("fmi2SetString", super().set_string, vrs, values)

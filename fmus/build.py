@@ -9,9 +9,11 @@ pythonfmu 0.7 leaves out what FMI 2.0 hosts rely on; :func:`complete_model_descr
 - ``DefaultExperiment`` (0 .. 80 s, the FMU's natural communication step).
 
 Each FMU carries ``mwmr_blocks`` and its adapter in a private package of ``resources/``
-(:func:`private_package`; ``resources/<Model>.py`` is a shim, :func:`_shim`), a ``requirements.txt`` for
-``pythonfmu deploy``, pythonfmu's native library with its exit-time use-after-free fixed (:mod:`fmus.native`),
-and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used to rebuild stale FMUs).
+(:func:`private_package`), a ``requirements.txt`` for ``pip install -r``, the project's own native FMI layer
+compiled for it (:mod:`fmus.native`: ``binaries/linux64/<Model>.so``, ``resources/mwmr_boot.py`` and the record of
+the building Python ``resources/mwmr_python.txt``; pythonfmu's native libraries and the files only they read are
+left out), and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used to rebuild stale
+FMUs).  pythonfmu is used at build time only, for the model description and the archive.
 """
 
 from __future__ import annotations
@@ -74,8 +76,9 @@ def source_hash() -> str:
     """SHA-256 of the sources an FMU is built from (blocks, adapter, FMU scripts, this build)."""
     import pythonfmu
 
-    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n{fmu_requirements()}\n".encode())
-    for path in sorted([*BLOCKS_DIR.glob("*.py"), *HERE.glob("*.py")]):
+    # the record of the building Python is part of the FMU (hosts without Python load that one)
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n{fmu_requirements()}\n{native.python_record()}".encode())
+    for path in sorted([*BLOCKS_DIR.glob("*.py"), *HERE.glob("*.py"), *native.CSRC.glob("*.[ch]")]):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()
@@ -144,11 +147,13 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
     return parseString(ET.tostring(root, encoding="unicode")).toprettyxml(indent="  ")
 
 
-def _rewrite(fmu: Path, replacements: dict[str, bytes]) -> None:
+def _rewrite(fmu: Path, replacements: dict[str, bytes], drop=lambda name: False) -> None:
+    """Rewrite the archive ``fmu`` with ``replacements`` (added or replacing) and without the entries ``drop``
+    selects."""
     tmp = fmu.with_suffix(".tmp")
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
-            if item.filename not in replacements:
+            if item.filename not in replacements and not drop(item.filename):
                 dst.writestr(item, src.read(item.filename))
         for name, data in replacements.items():
             dst.writestr(name, data)
@@ -187,47 +192,6 @@ def _privatise(source: str, package: str, where: str) -> str:
     return out
 
 
-def _shim(name: str, package: str) -> str:
-    """``resources/<name>.py``, the module pythonfmu loads: it takes the slave class from ``package``.
-
-    pythonfmu 0.7.0's ``findClass`` (run at every ``fmi2Instantiate``) imports this module once, then executes
-    its text again with the module's dict as globals and a new dict as locals (so nested scopes do not see
-    the names it binds), returns the class it finds as the *module's* attribute, and ``Py_DECREF``s the
-    borrowed module dict.  An exception in that second execution crashes the host.  So the text (1) first
-    gives the dict back the reference ``findClass`` takes away, (2) defines no class, only imports the one
-    class (created once per process), (3) makes it the module attribute (the module may be another FMU's of
-    the same model name, or the build's), (4) takes out of ``sys.path`` the resources folder that pythonfmu
-    inserts before every instantiation (the package's submodules are found through its ``__path__``), and
-    (5) never raises there: a failure is printed and pythonfmu then reports that it found no class."""
-    return f'''"""FMU {name}: the slave class from this FMU's private package {package} (written by fmus.build)."""
-import ctypes as _ctypes
-import os as _os
-import sys as _sys
-
-if globals() is not locals():  # executed again by pythonfmu's findClass, once per instantiation
-    _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
-    try:
-        from {package}.fmus.{name} import {name}
-        globals()["{name}"] = {name}
-    except Exception:
-        import traceback as _traceback
-        _traceback.print_exc()
-else:  # the import: pythonfmu reports an error here only to a host with logging on, so say it on stderr too
-    try:
-        from {package}.fmus.{name} import {name}
-    except ImportError as _exc:
-        _sys.stderr.write(f"FMU {name}: its Python code cannot be imported ({{_exc}}); the host's Python needs "
-                          f"the packages of resources/requirements.txt (pythonfmu deploy -f {name}.fmu)\\n")
-        raise
-_package = _sys.modules.get("{package}")
-if _package is not None:
-    _resources = _os.path.realpath(_os.path.dirname(_os.path.dirname(_package.__file__)))
-    for _entry in list(_sys.path):
-        if _entry and _os.path.realpath(_entry) == _resources:
-            _sys.path.remove(_entry)
-'''
-
-
 def _stage_package(stage: Path, name: str, package: str) -> Path:
     """``stage/<package>/`` holding ``mwmr_blocks`` and this FMU's adapter modules, imports privatised."""
     root = stage / package
@@ -262,8 +226,8 @@ def _bytecode(root: Path) -> dict[str, bytes]:
 
 
 def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None) -> Path:
-    """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the native
-    library fixed (:mod:`fmus.native`), the model description completed."""
+    """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the model
+    description completed, the native FMI layer compiled for it (:mod:`fmus.native`)."""
     from pythonfmu.builder import FmuBuilder
 
     model = MODELS[name]
@@ -284,13 +248,17 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
                                         canHandleVariableCommunicationStepSize=model.variable_step))
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
-            xml = z.read("modelDescription.xml")
-            library, patch = native.patched(z.read(binary))
-        info = json.dumps({"model": name, "source_hash": digest, "package": package, "native_patch": patch.what},
-                          indent=1).encode()
-        _rewrite(fmu, {"modelDescription.xml": complete_model_description(xml, model).encode("utf-8"),
-                       BUILD_INFO: info, f"resources/{name}.py": _shim(name, package).encode(), binary: library,
-                       **_bytecode(root)})
+            xml = complete_model_description(z.read("modelDescription.xml"), model)
+        library = native.compile_layer(native.model_table(xml, package, list(FMU_RUNTIME_PACKAGES)),
+                                       stage / f"{name}.so").read_bytes()
+        info = json.dumps({"model": name, "source_hash": digest, "package": package,
+                           "native_layer": "mwmr-fmi FMI 2.0 co-simulation layer (fmus/csrc)"}, indent=1).encode()
+        # pythonfmu's own binaries and the files only they read (the slave module's name, its copy of the script)
+        pythonfmu_only = {f"resources/{name}.py", "resources/slavemodule.txt"}
+        _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library,
+                       "resources/mwmr_boot.py": (HERE / "boot.py").read_bytes(),
+                       native.PYTHON_RECORD: native.python_record().encode(), **_bytecode(root)},
+                 drop=lambda entry: entry.startswith("binaries/") or entry in pythonfmu_only)
         target = out_dir / fmu.name
         partial = out_dir / f".{fmu.name}.{os.getpid()}.tmp"  # same file system: the rename is atomic
         shutil.copyfile(fmu, partial)

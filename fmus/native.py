@@ -1,87 +1,180 @@
-"""The build-time fix of pythonfmu 0.7.0's native library: no use-after-free at process exit.
+"""The FMUs' native FMI layer: the project's own FMI 2.0 co-simulation binary (C sources in ``fmus/csrc``), compiled
+for each FMU when it is built.
 
-pythonfmu's C++ wrapper (``binaries/linux64/<Model>.so`` in every FMU) keeps the interpreter guard in a global
-``std::shared_ptr<PyState> pyState`` and also has an ELF destructor ``onLibraryUnload`` that calls
-``finalizePythonInterpreter()``, i.e. ``pyState = nullptr``.  The library's STB_GNU_UNIQUE symbols make glibc
-mark it NODELETE, so it is torn down only at exit, in this order: ``exit()`` first runs the handlers that
-``__cxa_atexit`` registered (the C++ static destructors: ``~shared_ptr`` frees the control block and destroys
-the ``PyState``), then ``_dl_fini`` runs ``.fini_array``, where ``onLibraryUnload`` assigns to the destroyed
-``shared_ptr`` and decrements the use count *inside the freed chunk*, damaging glibc's free-list links
-("corrupted double-linked list", exit 134, about 1 run in 30).  PythonFMU issue 229; the destructor came with
-PR 213 and is still on its main branch.
-
-The fix: the entry of ``onLibraryUnload`` becomes ``ret``.  What it did is already done by the static
-destructor at exit, and by ``__cxa_finalize`` on ``dlclose`` of a library that is not NODELETE (there the
-``.fini_array`` entries run first, so the destructor found a live ``shared_ptr`` and was harmless, and after the
-patch the static destructor releases the ``PyState`` instead).  The patch is applied only to a binary whose
-SHA-256 is known and only after the exact bytes it replaces are checked; any other binary is refused
-(:class:`NativePatchError`), so a new pythonfmu release cannot be patched blindly.  The Windows DLL
-(``DllMain``/``DLL_PROCESS_DETACH``) is shipped unchanged: it is not built or tested here.
+For each FMU, :func:`model_table` turns its final modelDescription.xml into ``mwmr_model_table.c`` (GUID, value
+references with type, causality, variability, initial and start, log categories, the private package and the
+packages its code imports), and :func:`compile_layer` compiles it with the layer's sources into
+``binaries/linux64/<Model>.so`` with the system C compiler (``$CC``, else ``cc``), warnings as errors, the FMI 2.0
+headers from the fmpy package.  The binary is linked against no libpython: it binds the Python C-API at run time
+(``csrc/mwmr_python.c``), from the host process or from the libpython that :func:`python_record` writes to
+``resources/mwmr_python.txt``.  What the layer checks is in the header comment of ``csrc/mwmr_fmi2.c``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
+import os
+import shlex
+import shutil
+import site
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
 
-#: Where the native library sits in an FMU.
-LINUX_BINARY = "binaries/linux64/{model}.so"
+CSRC = Path(__file__).resolve().parent / "csrc"
+#: The layer's C sources (the model table is generated beside them per FMU).
+SOURCES = ("mwmr_fmi2.c", "mwmr_python.c", "mwmr_platform_posix.c")
+#: Where the native library sits in an FMU, and the platform it is built for here.
+PLATFORM = "linux64"
+LINUX_BINARY = f"binaries/{PLATFORM}/{{model}}.so"
+#: The record of the Python the FMU was built with, for hosts without one (read by csrc/mwmr_python.c).
+PYTHON_RECORD = "resources/mwmr_python.txt"
+#: The environment variable naming another libpython for hosts without Python (csrc/mwmr_python.h).
+LIBPYTHON_ENV = "MWMR_FMU_LIBPYTHON"
+#: Compiler flags: C11, optimised, position-independent, only the fmi2 functions exported, every warning an error.
+CFLAGS = ("-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wshadow",
+          "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wno-missing-field-initializers")
+#: Linked so: the C library's loader, threads, maths; and ``-z nodelete``: a dlclose (FMPy's freeInstance unloads the
+#: library every time) keeps it loaded, so that what it made once per process (the boot module's globals in
+#: Python, the model's value-reference lists) is made once, not again (and leaked) at every load.  The layer
+#: has no destructor, so nothing of it runs at exit.
+LIBS = ("-ldl", "-lpthread", "-lm", "-Wl,-z,nodelete")
 
-
-class NativePatchError(RuntimeError):
-    """The native library is not one this build knows how to fix."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Patch:
-    """Replace ``old`` by ``new`` at file ``offset`` of the binary whose SHA-256 is ``sha256``."""
-
-    sha256: str
-    patched_sha256: str
-    symbol: str
-    offset: int
-    old: bytes
-    new: bytes
-    what: str
-
-
-#: pythonfmu 0.7.0, ``resources/binaries/linux64/libpythonfmu-export.so`` (x86-64): at 0x16f30
-#: ``onLibraryUnload`` is ``endbr64; jmp finalizePythonInterpreter@plt``; the jmp (5 bytes) becomes
-#: ``ret`` + 4 ``nop`` (the ``endbr64`` stays, so indirect-branch tracking still accepts the entry).
-PATCHES = (
-    Patch(sha256="4be156a552c16f30eb4395805c59855d8d4086056d0f165442565f6c5fbac0c9",
-          patched_sha256="57fab5e19adfa2c4654715e06ca5fec5aaca338c727a1a164ed693764dbb6b84",
-          symbol="_ZN12_GLOBAL__N_115onLibraryUnloadEv", offset=0x16F34,
-          old=bytes.fromhex("e937dcffff"), new=bytes.fromhex("c390909090"),
-          what="pythonfmu 0.7.0 linux64: onLibraryUnload -> ret (PythonFMU issue 229)"),
-)
-
-
-def _sha(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
+_CAUSALITY = {"parameter": "MWMR_PARAMETER", "calculatedParameter": "MWMR_CALCULATED_PARAMETER", "input": "MWMR_INPUT",
+              "output": "MWMR_OUTPUT", "local": "MWMR_LOCAL", "independent": "MWMR_INDEPENDENT"}
+_VARIABILITY = {"constant": "MWMR_CONSTANT", "fixed": "MWMR_FIXED", "tunable": "MWMR_TUNABLE",
+                "discrete": "MWMR_DISCRETE", "continuous": "MWMR_CONTINUOUS"}
+_INITIAL = {None: "MWMR_INITIAL_NONE", "exact": "MWMR_EXACT", "approx": "MWMR_APPROX", "calculated": "MWMR_CALCULATED"}
+_TYPE = {"Real": "MWMR_REAL", "Integer": "MWMR_INTEGER", "Boolean": "MWMR_BOOLEAN", "String": "MWMR_STRING"}
 
 
-def _apply(patch: Patch, data: bytes) -> bytes:
-    end = patch.offset + len(patch.old)
-    if data[patch.offset:end] != patch.old:
-        raise NativePatchError(f"{patch.what}: bytes at {patch.offset:#x} are {data[patch.offset:end].hex()}, "
-                               f"expected {patch.old.hex()}; not patched")
-    return data[:patch.offset] + patch.new + data[end:]
+class NativeBuildError(RuntimeError):
+    """The native layer cannot be built here (the message says what is missing)."""
 
 
-def patched(data: bytes) -> tuple[bytes, Patch]:
-    """``data`` (a pythonfmu linux64 library) with the exit-time use-after-free fixed, and the patch used.
-    An already patched library is returned unchanged; any unknown library raises :class:`NativePatchError`."""
-    digest = _sha(data)
-    for patch in PATCHES:
-        if digest == patch.sha256:
-            out = _apply(patch, data)
-            if _sha(out) != patch.patched_sha256:  # pragma: no cover - a wrong entry in PATCHES
-                raise NativePatchError(f"{patch.what}: the patched library has an unexpected sha256")
-            return out, patch
-        if digest == patch.patched_sha256:
-            return data, patch
-    known = ", ".join(p.what for p in PATCHES)
-    raise NativePatchError(f"unknown pythonfmu native library (sha256 {digest}): the fix of the use-after-free "
-                           f"at exit is known only for {known}; install pythonfmu==0.7.0 or add a checked patch "
-                           f"to fmus/native.py")
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _c_double(text: str | None) -> str:
+    if text is None:
+        return "0.0"
+    value = float({"INF": "inf", "-INF": "-inf"}.get(text, text))
+    return "HUGE_VAL" if value == float("inf") else "-HUGE_VAL" if value == -float("inf") else repr(value)
+
+
+def _default_initial(causality: str, variability: str) -> str | None:
+    """FMI 2.0.4 table of section 2.2.7: the initial a variable has when the attribute is left out."""
+    if causality in ("parameter",) and variability in ("fixed", "tunable"):
+        return "exact"
+    if causality == "output" or (causality == "local" and variability != "constant"):
+        return "calculated"
+    if causality == "calculatedParameter":
+        return "calculated"
+    if variability == "constant":
+        return "exact"
+    return None
+
+
+def model_table(xml_text: str, package: str, requirements: list[str]) -> str:
+    """``mwmr_model_table.c`` for the FMU of ``xml_text`` (its final modelDescription.xml)."""
+    root = ET.fromstring(xml_text)
+    model = root.find("CoSimulation").get("modelIdentifier")
+    rows, index = [], {}
+    for i, sv in enumerate(root.find("ModelVariables").findall("ScalarVariable")):
+        (tv,) = [e for e in sv if e.tag in _TYPE]
+        vr = int(sv.get("valueReference"))
+        if vr in index:
+            raise NativeBuildError(f"{model}: value reference {vr} is used twice ({sv.get('name')}); the layer needs "
+                                   f"one value reference per variable")
+        index[vr] = i
+        causality = sv.get("causality", "local")
+        variability = sv.get("variability", "continuous" if tv.tag == "Real" else "discrete")
+        initial = sv.get("initial") or _default_initial(causality, variability)
+        start = tv.get("start")
+        start_int = int(start) if tv.tag == "Integer" and start is not None else 0
+        start_real = _c_double(start) if tv.tag == "Real" else "0.0"
+        rows.append(f"    {{{vr}u, {_c_string(sv.get('name'))}, {_TYPE[tv.tag]}, {_CAUSALITY[causality]}, "
+                    f"{_VARIABILITY[variability]}, {_INITIAL[initial]}, {start_real}, {start_int}}},")
+    n_index = max(index) + 1 if index else 0
+    vr_index = ", ".join(str(index.get(vr, -1)) for vr in range(n_index)) or "-1"
+    categories = [c.get("name") for c in root.iter("Category")]
+    cats = ", ".join(_c_string(c) for c in categories) or "NULL"
+    return f"""/* Generated by fmus/native.py from the modelDescription.xml of {model}: do not edit. */
+#include <math.h>
+#include <stddef.h>
+
+#include "mwmr_model.h"
+
+static const mwmr_var VARS[] = {{
+{chr(10).join(rows) or "    {0u, NULL, MWMR_REAL, MWMR_LOCAL, MWMR_CONSTANT, MWMR_INITIAL_NONE, 0.0, 0},"}
+}};
+static const int VR_INDEX[] = {{{vr_index}}};
+static const char *const CATEGORIES[] = {{{cats}}};
+
+const mwmr_model MWMR_MODEL = {{
+    {_c_string(model)}, {_c_string(root.get("guid"))}, {_c_string(package)}, {_c_string(" ".join(requirements))},
+    {len(rows)}, VARS, {n_index}u, VR_INDEX, {len(categories)}, CATEGORIES,
+}};
+"""
+
+
+def fmi_headers() -> Path:
+    """The folder of FMPy's copy of the FMI 2.0 headers (``fmi2Functions.h``)."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise NativeBuildError(f"the FMI 2.0 headers are not in the fmpy package ({folder}): reinstall fmpy")
+    return folder
+
+
+def compiler() -> list[str]:
+    """The C compiler command: ``$CC`` (may hold arguments), else ``cc``."""
+    cmd = shlex.split(os.environ.get("CC") or "cc")
+    if not cmd or shutil.which(cmd[0]) is None:
+        raise NativeBuildError(f"no C compiler: {cmd[0] if cmd else 'CC'} is not on PATH; the FMUs' native FMI layer "
+                               f"is compiled when they are built (Debian: apt-get install gcc; or set CC)")
+    return cmd
+
+
+def compile_layer(table_source: str, out: Path) -> Path:
+    """Compile the layer with ``table_source`` (:func:`model_table`) into the shared library ``out``."""
+    with tempfile.TemporaryDirectory(prefix="mwmr_native_") as tmp:
+        table = Path(tmp) / "mwmr_model_table.c"
+        table.write_text(table_source)
+        cmd = [*compiler(), *CFLAGS, f"-I{CSRC}", f"-I{fmi_headers()}", *(str(CSRC / s) for s in SOURCES), str(table),
+               "-o", str(out), *LIBS]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise NativeBuildError(f"compiling the native FMI layer failed ({shlex.join(cmd)}):\n"
+                                   f"{done.stderr.strip() or done.stdout.strip()}")
+    return out
+
+
+def libpython() -> str | None:
+    """The shared libpython of this interpreter, or None if it was built without one."""
+    libdir = sysconfig.get_config_var("LIBDIR") or ""
+    for name in (sysconfig.get_config_var("INSTSONAME"), sysconfig.get_config_var("LDLIBRARY")):
+        if name and (".so" in name or name.endswith(".dylib")):
+            path = Path(libdir) / name
+            if path.is_file():
+                return str(path)
+    return None
+
+
+def python_record() -> str:
+    """``resources/mwmr_python.txt``: the libpython, home and site folders of the Python building the FMU, which a
+    host without Python uses (unless ``MWMR_FMU_LIBPYTHON`` names another libpython)."""
+    lines = ["# The Python this FMU was built with, for hosts that have none (fmus/native.py).",
+             f"# Another one: set {LIBPYTHON_ENV} to its shared libpython (and PYTHONPATH to the packages of",
+             "# requirements.txt, if they are not in its own site-packages).",
+             f"version={sys.version.split()[0]}"]
+    lib = libpython()
+    if lib:
+        lines.append(f"libpython={lib}")
+    lines.append(f"home={sys.base_prefix}")
+    lines += [f"site={d}" for d in site.getsitepackages() if os.path.isdir(d)]
+    return "\n".join(lines) + "\n"

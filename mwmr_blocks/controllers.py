@@ -188,6 +188,9 @@ if tuple(LAWS) != CONTROL_LAWS:  # pragma: no cover - a law added in one place o
     raise RuntimeError(f"mwmr_blocks.registry.CONTROL_LAWS {CONTROL_LAWS} and LAWS {tuple(LAWS)} differ")
 #: Relative tolerance when a communication step is cut into sub-steps (dt = max_substep is one sub-step).
 SUBSTEP_RTOL = 1e-9
+#: The most observer sub-steps one communication step may take (at max_substep = 0.1 s: 1000 s), so that a call
+#: returns in bounded time (about 20 us of Python per sub-step); a longer step is refused.
+MAX_SUBSTEPS = 10_000
 
 
 class WheelController(Sampler):
@@ -221,6 +224,9 @@ class WheelController(Sampler):
         values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
         n = max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
+        if n > MAX_SUBSTEPS:
+            raise ValueError(f"step {dt!r} s needs {n} observer sub-steps of at most max_substep = "
+                             f"{self.params.max_substep!r} s; at most {MAX_SUBSTEPS} per step: take a shorter step")
         h = dt / n
         held = self.law.prepare(tau)
         for _ in range(n):

@@ -107,6 +107,17 @@ def rk4_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
 STEPPERS = {"euler": euler_step, "rk4": rk4_step}
 
 
+#: The stability interval of each fixed-step method on the negative real axis: a linear mode of rate ``r`` (1/s)
+#: decays under the method only while ``r h`` stays below this (forward Euler: 2; classical RK4: the real root
+#: of ``|1 + z + z^2/2 + z^3/6 + z^4/24| = 1``, 2.785).
+STABILITY_INTERVAL = {"euler": 2.0, "rk4": 2.785}
+
+
+def stable_step(rate: float, method: str) -> float:
+    """The longest step of ``method`` that keeps a decaying mode of ``rate`` (1/s) decaying (inf for rate 0)."""
+    return STABILITY_INTERVAL[method] / rate if rate > 0 else math.inf
+
+
 def integrate(f: Rhs, t: float, x: Sequence[float], dt: float, method: str, substeps: int = 1) -> list[float]:
     """Advance ``x`` (floats) from ``t`` to ``t + dt`` with ``substeps`` equal fixed steps of ``method``.
 

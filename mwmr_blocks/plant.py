@@ -8,7 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .block import Block, State, StepOut, names
-from .dynamics import Disturbance, integrate, mass_matrix, matvec4, rows, saturate
+from .dynamics import Disturbance, integrate, mass_matrix, matvec4, rows, saturate, stable_step
 from .kinematics import jacobian
 from .params import DisturbanceParams, PlantParams, RobotParams
 
@@ -49,6 +49,10 @@ class Plant(Block):
         self._M_inv_H = rows(M_inv * self.robot.lam)  # M^-1 H with H = lambda I (9)
         self._J = rows(jacobian(self.robot))
         self._J_M_inv_H = self._J + self._M_inv_H
+        # the step rule: the wheel modes of (29) decay at the rates lambda * eig(M^-1); a sub-step beyond the
+        # method's stability interval for the fastest would let them grow (refused by update)
+        self.fastest_rate = float(self.robot.lam * np.linalg.eigvalsh(M_inv).max())
+        self.max_substep = stable_step(self.fastest_rate, self.params.method)
 
     def derivative(self, t: float, z: Sequence[float], drive: Sequence[float]) -> list[float]:
         """Time derivative of ``z = [x, y, theta, w1..w4]``, Eqs. (4) and (29), with the torque term
@@ -77,6 +81,10 @@ class Plant(Block):
         return dict(zip(self.outputs, self._outputs(t, state["z"].tolist(), state["tau_sat"].tolist())))
 
     def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+        if dt > self.max_substep * self.params.substeps:
+            raise ValueError(f"step {dt!r} s in {self.params.substeps} sub-step(s) of {self.params.method} is beyond "
+                             f"its stability limit {self.max_substep:.6g} s per sub-step for the wheel dynamics (29) "
+                             f"(fastest mode {self.fastest_rate:.6g} 1/s): take a shorter step or more substeps")
         tau_sat = saturate(u, self.robot.tau_max)  # Eq. (30), held over the step
         drive = matvec4(self._M_inv, tau_sat)
         z = integrate(lambda s, z: self.derivative(s, z, drive), t, state["z"].tolist(), dt,

@@ -272,6 +272,19 @@ class FMUComponent:
             self._raise_if_logged_error("fmi2DoStep", seen)
         return out
 
+    def diagnostic_outputs(self) -> np.ndarray | None:
+        """The outputs as the FMU holds them after a failed step (FMI 2.0.4, 4.2.4: readable in the error state, for
+        diagnostics), or None when they cannot be read.  The native layer refuses a step whose outputs are not
+        finite with fmi2Error; these are those outputs, so that the run can say which signal diverged."""
+        c = self._c
+        if self._f_get(c, self._out_vr, self._n_out, self._out_val) > 1:
+            return None
+        if self._n_int:
+            if self._f_get_int(c, self._int_vr, self._n_int, self._int_val) > 1:
+                return None
+            return np.concatenate((self._out_np, self._int_np))
+        return self._out_np.copy()
+
     # -- state ----------------------------------------------------------------------------------------
     def get_state(self):
         return self._call("fmi2GetFMUstate", self.slave.getFMUstate)

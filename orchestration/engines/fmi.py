@@ -63,7 +63,11 @@ class FMPyRuntime(Runtime):
         try:
             out = self.c.step(t, h, inputs)
         except ComponentError as exc:
-            raise self._failure("fmi2DoStep", exc) from None
+            # an output that is not finite: the FMU refused the step (fmi2Error) and holds the values for
+            # diagnostics; handed to the loop, its divergence monitor names the signal (status "diverged")
+            out = self.c.diagnostic_outputs() if exc.call == "fmi2DoStep" else None
+            if out is None or np.all(np.isfinite(out)):
+                raise self._failure("fmi2DoStep", exc) from None
         return out if self.order is None else out[self.order]
 
     def close(self) -> None:

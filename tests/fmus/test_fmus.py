@@ -179,11 +179,11 @@ def test_nan_input_is_an_error_status_naming_the_variable(fmu, drive):
     if not inputs:
         pytest.skip("no inputs")
     bad = block.inputs[-1]
-    for value in (math.nan, math.inf):
-        with pytest.raises(ComponentError) as err:
+    for value in (math.nan, math.inf, -math.inf):
+        with pytest.raises(ComponentError) as err:  # refused by fmi2SetReal, the instance unchanged
             inst.step(0.0, h, {**inputs, bad: value})
-        assert err.value.status == "DISCARD"
-        assert bad in err.value.messages[-1]
+        assert err.value.status == "ERROR" and err.value.call == "fmi2SetReal"
+        assert f"input {bad}" in err.value.messages[-1] and "not a finite number" in err.value.messages[-1]
     inst.step(0.0, h, inputs)  # the instance still works
 
 
@@ -221,7 +221,7 @@ def test_out_of_order_calls_get_error_statuses(fmu, archives):
     try:
         with pytest.raises(ComponentError) as err:
             c.do_step(0.0, 0.1)  # before initialisation
-        assert "not initialised" in err.value.messages[-1]
+        assert "fmi2DoStep is not allowed in state instantiated" in err.value.messages[-1]
         with pytest.raises(ComponentError):
             c.set_state(c.deserialize_state(b"not a state"))
         c.setup(0.0)
@@ -253,7 +253,7 @@ def test_failed_qp_logs_a_warning_and_uses_the_fallback(drive):
 
 
 def test_log_messages_reach_the_instance_that_sent_them(archives):
-    """pythonfmu 0.7 calls the logger of the last instantiated pythonfmu FMU; the host routes by name."""
+    """Each instance logs through the callbacks it was instantiated with, under its own name."""
     from orchestration.fmu import FMUComponent
 
     ctrl = FMUComponent(archives["WheelController"], "routing_ctrl")
@@ -264,9 +264,8 @@ def test_log_messages_reach_the_instance_that_sent_them(archives):
             c.setup(0.0)
             c.enter_initialization()
             c.exit_initialization()
-        ctrl.set_real(ctrl.vrs(["w2"]), [math.nan])
         with pytest.raises(ComponentError) as err:
-            ctrl.do_step(0.0, 0.01)
+            ctrl.set_real(ctrl.vrs(["w2"]), [math.nan])
         assert "input w2" in err.value.messages[-1]
         assert not leader.messages
     finally:
@@ -300,8 +299,9 @@ def test_fmu_runs_its_own_embedded_code(drive, monkeypatch):
     d = drive("MecanumPlant", "own-code")
     d.step(0.0, 0.01, {"tau1": 1.0, "tau2": 1.0, "tau3": 1.0, "tau4": 1.0})
     assert math.isfinite(d.get(["w1"])["w1"])
-    slave = sys.modules["MecanumPlant"].MecanumPlant  # the class pythonfmu instantiated
-    assert slave.__module__ == f"{private_package('MecanumPlant', source_hash())}.fmus.MecanumPlant"
+    # the class the native layer instantiated comes from the FMU's private package, imported by its path
+    assert f"{private_package('MecanumPlant', source_hash())}.fmus.MecanumPlant" in sys.modules
+    assert "MecanumPlant" not in sys.modules
 
 
 @pytest.mark.parametrize("fmu", FMU_NAMES)
