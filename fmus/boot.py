@@ -41,8 +41,13 @@ def load(resources: str, package: str, model: str, requirements: str, instance_n
         raise ImportError(f"the FMU needs the Python package(s) {', '.join(missing)} in the Python it runs in "
                           f"({sys.executable or 'embedded'}, Python {sys.version.split()[0]}): "
                           f"pip install -r {resources}/requirements.txt")
-    _import_package(resources, package)
-    cls = getattr(importlib.import_module(f"{package}.fmus.{model}"), model)
+    try:
+        _import_package(resources, package)
+        cls = getattr(importlib.import_module(f"{package}.fmus.{model}"), model)
+    except ImportError as exc:
+        raise ImportError(f"the FMU's Python code cannot be imported ({exc}): the Python it runs in "
+                          f"({sys.executable or 'embedded'}) needs the packages of {resources}/requirements.txt "
+                          f"(pip install -r {resources}/requirements.txt)") from None
     return cls(instance_name=instance_name, resources=resources, visible=visible)
 
 

@@ -402,7 +402,8 @@ int main(int argc, char **argv) {
         st = fmi2DoStep_(c, t, h, 1);
         vr = out_vr;
         fmi2GetReal_(c, &vr, 1, &r);
-        check(st == fmi2Error || (st <= fmi2Warning && isfinite(r)), "huge inputs: an error or finite outputs",
+        check(st == fmi2Error || st == fmi2Discard || (st <= fmi2Warning && isfinite(r)),
+          "huge inputs: refused, or finite outputs",
               "a non-finite output with a success status");
     }
     fmi2FreeInstance_(c);

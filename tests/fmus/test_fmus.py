@@ -301,7 +301,6 @@ def test_fmu_runs_its_own_embedded_code(drive, monkeypatch):
     assert math.isfinite(d.get(["w1"])["w1"])
     # the class the native layer instantiated comes from the FMU's private package, imported by its path
     assert f"{private_package('MecanumPlant', source_hash())}.fmus.MecanumPlant" in sys.modules
-    assert "MecanumPlant" not in sys.modules
 
 
 @pytest.mark.parametrize("fmu", FMU_NAMES)

@@ -1,9 +1,11 @@
-"""The FMUs in any host: no heap damage at exit (pythonfmu's use-after-free, PythonFMU issue 229, fixed by
-the build), a C host gets FMPy's numbers, and instantiation cycles leak neither memory nor sys.path entries.
+"""The FMUs' native FMI layer (fmus/csrc) in any host: a hostile C host that calls every fmi2 function in every
+state (and with NULL, foreign and garbage arguments) survives and gets the standard's statuses; a C host with an
+empty environment (no LD_PRELOAD, no PYTHONPATH) gets FMPy's numbers; no heap damage at exit; instantiation cycles
+leak neither memory nor sys.path entries.
 
 The heap checks use valgrind's memcheck: a read or write in a freed block ("Address ... free'd") or an invalid
-free anywhere in the process, at exit included.  Before the fix each of them reports the invalid read in
-``finalizePythonInterpreter`` called from ``_dl_fini``.
+free anywhere in the process, at exit included (pythonfmu's native library, which the FMUs shipped before, had
+such a use-after-free at exit: PythonFMU issue 229).
 """
 
 from __future__ import annotations
@@ -27,12 +29,13 @@ from tests.golden.regenerate import WALL_CLOCK
 
 ROOT = Path(__file__).resolve().parents[2]
 HOST_SOURCE = Path(__file__).with_name("c_host.c")
+HOSTILE_SOURCE = Path(__file__).with_name("hostile_host.c")
 #: Communication steps the C host makes with each FMU.
 HOST_STEPS = 100
 #: Cycles and steps per cycle of the leak test; the growth is measured after the first LEAK_WARMUP cycles.
-LEAK_CYCLES, LEAK_STEPS, LEAK_WARMUP = 300, 100, 50
-#: The bound of the issue: RSS growth per cycle after the warm-up, bytes.
-LEAK_BOUND = 2048
+LEAK_CYCLES, LEAK_STEPS, LEAK_WARMUP = 1000, 100, 100
+#: The bound of the issue: RSS growth per instantiate/initialise/100 steps/terminate/free cycle, bytes.
+LEAK_BOUND = 1024
 
 
 def libpython() -> str:
@@ -41,13 +44,16 @@ def libpython() -> str:
 
 
 def host_env() -> dict:
-    """The environment the README tells a C tool to give our FMUs: libpython preloaded, PYTHONPATH."""
+    """What a C tool needs to give our FMUs: nothing (the native layer loads the libpython recorded in the FMU and
+    finds the packages of the environment that built it); the hosts here run with an empty environment."""
+    return {}
+
+
+def preloaded_env() -> dict:
+    """A C host that preloads libpython and sets PYTHONPATH (the earlier set-up, still supported)."""
     import site
 
-    env = dict(os.environ)
-    env["LD_PRELOAD"] = libpython()
-    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages())
-    return env
+    return {"LD_PRELOAD": libpython(), "PYTHONPATH": os.pathsep.join(site.getsitepackages())}
 
 
 def memcheck_errors(log: str) -> list[str]:
@@ -83,11 +89,12 @@ def _spec(archive) -> tuple[list[str], list]:
             ",".join(str(v.valueReference) for v in outputs)], outputs
 
 
-def _run_c_host(exe, archives, names, wrapper=()):
+def _run_c_host(exe, archives, names, wrapper=(), env=None):
     args = [str(exe), str(HOST_STEPS)]
     for name in names:
         args += _spec(archives[name])[0]
-    return subprocess.run([*wrapper, *args], capture_output=True, text=True, env=host_env(), timeout=600)
+    return subprocess.run([*wrapper, *args], capture_output=True, text=True,
+                          env=host_env() if env is None else env, timeout=600)
 
 
 def _fmpy_reference(archive, outputs) -> np.ndarray:
@@ -111,45 +118,98 @@ def _fmpy_reference(archive, outputs) -> np.ndarray:
     return np.array(rows)
 
 
-def test_build_patches_the_native_library(fmu_paths):
+def test_fmus_carry_the_projects_native_layer(fmu_paths):
+    """Each FMU's only binary is the project's layer: the 34 fmi2 functions of co-simulation exported (nothing
+    else), no libpython linked, no pythonfmu library, byte patch or file only it read; the record of the building
+    Python is there."""
     import zipfile
 
+    nm, ldd = shutil.which("nm"), shutil.which("ldd")
     for name, path in fmu_paths.items():
         with zipfile.ZipFile(path) as z:
+            names = z.namelist()
             lib = z.read(native.LINUX_BINARY.format(model=name))
             info = json.loads(z.read(BUILD_INFO))
-        patch = native.PATCHES[0]
-        assert native._sha(lib) == patch.patched_sha256
-        assert lib[patch.offset:patch.offset + len(patch.new)] == patch.new
-        assert info["native_patch"] == patch.what
-    nm = shutil.which("nm")
-    if nm is None:
-        pytest.skip("binutils' nm is not installed: the symbol address is not cross-checked")
-    # an independent reading of the symbol table: onLibraryUnload starts with endbr64, then ret
-    with zipfile.ZipFile(next(iter(fmu_paths.values()))) as z:
-        lib = z.read(native.LINUX_BINARY.format(model=next(iter(fmu_paths))))
-    tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"mwmr-nm-{os.getpid()}.so"
-    tmp.write_bytes(lib)
-    try:
-        table = subprocess.run([nm, str(tmp)], capture_output=True, text=True, check=True).stdout
-    finally:
-        tmp.unlink()
-    address = int(next(line.split()[0] for line in table.splitlines() if line.endswith(patch.symbol)), 16)
-    assert lib[address:address + 5] == bytes.fromhex("f30f1efac3")
+            record = z.read(native.PYTHON_RECORD).decode()
+        assert [n for n in names if n.startswith("binaries/")] == [native.LINUX_BINARY.format(model=name)]
+        assert "resources/slavemodule.txt" not in names and f"resources/{name}.py" not in names
+        assert "native_patch" not in info and "fmus/csrc" in info["native_layer"]
+        assert f"libpython={native.libpython()}" in record.splitlines()
+        if nm is None or ldd is None:
+            pytest.skip("binutils' nm or ldd is not installed: the symbols are not read")
+        tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"mwmr-nm-{os.getpid()}-{name}.so"
+        tmp.write_bytes(lib)
+        try:
+            exported = subprocess.run([nm, "-D", "--defined-only", str(tmp)], capture_output=True, text=True,
+                                      check=True).stdout.split()[2::3]
+            linked = subprocess.run([ldd, str(tmp)], capture_output=True, text=True).stdout
+        finally:
+            tmp.unlink()
+        assert len(exported) == 34 and all(e.startswith("fmi2") for e in exported), exported
+        assert "libpython" not in linked and "Py_" not in " ".join(exported)
 
 
-def test_patch_refuses_unknown_binaries():
-    patch = native.PATCHES[0]
-    with pytest.raises(native.NativePatchError, match="unknown pythonfmu native library"):
-        native.patched(b"\x7fELF not a known library")
-    wrong = bytearray(patch.offset + 16)
-    with pytest.raises(native.NativePatchError, match="expected e937dcffff"):
-        native._apply(patch, bytes(wrong))
+def test_the_layer_compiles_with_warnings_as_errors(tmp_path):
+    """The build refuses a layer that warns (-Werror) and says what the compiler said."""
+    with pytest.raises(native.NativeBuildError, match="compiling the native FMI layer failed"):
+        native.compile_layer("int unused_function_warns(void) { int x; return x; }\n#error broken table\n",
+                             tmp_path / "x.so")
+
+
+#: Per FMU, for the hostile host: a step it refuses with fmi2Discard (0: none), a parameter and value that fail
+#: initialisation, a Real input (None: none), a Real output, a fixed Real parameter, a String parameter.
+HOSTILE = {
+    "MecanumLeader": (0.0, "omega_ref", -1.0, None, "x", "a", "kind"),
+    "MecanumPlant": (100.0, "m", -3.0, "tau1", "x", "Iz", "method"),  # 100 s: beyond RK4's stability for (29)
+    "FormationMPC": (0.03, "Np", 0, "x_l", "w_d1", "q", "qp"),  # 0.03 s does not divide Ts
+    "WheelController": (1e6, "eso_kz1", -20.0, "w1", "tau1", "eso_kz2", "controller"),  # 1e7 observer sub-steps
+}
+
+
+@pytest.fixture(scope="module")
+def hostile_host(tmp_path_factory):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc is not installed: the C host cannot be compiled")
+    exe = tmp_path_factory.mktemp("hostile") / "hostile_host"
+    subprocess.run([gcc, "-O1", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(HOSTILE_SOURCE),
+                    f"-I{native.fmi_headers()}", "-ldl", "-lm"], check=True, capture_output=True, text=True)
+    return exe
+
+
+def _hostile_args(archive) -> list[str]:
+    name = archive.md.coSimulation.modelIdentifier
+    discard, bad, bad_value, inp, out, param, string = HOSTILE[name]
+    var = archive.variables
+    binary, model, guid, uri, step, _ = _spec(archive)[0]
+    vr = lambda n: str(var[n].valueReference) if n else "-1"  # noqa: E731
+    if var[bad].type != "Real":  # the host sets a Real: take the first Real parameter with a lower bound instead
+        bad, bad_value = {"FormationMPC": ("q", -1.0)}[name]
+    return [binary, model, guid, uri, str(step), repr(discard), vr(bad), repr(float(bad_value)), vr(inp), vr(out),
+            vr(param), vr(string)]
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_a_hostile_c_host_gets_the_standards_statuses(hostile_host, archives, name):
+    """Every fmi2 function in every state, NULL/garbage/freed components, wrong GUIDs, bad and mixed value
+    references, non-finite and huge arguments, random and foreign serialized states, 30,000 logged errors: each
+    answered with the status FMI 2.0.4 prescribes (the host's own table), the host alive, in an empty
+    environment."""
+    proc = subprocess.run([str(hostile_host), *_hostile_args(archives[name])], capture_output=True, text=True,
+                          env=host_env(), timeout=300)
+    failed = [line for line in proc.stdout.splitlines() if line.startswith("FAIL")]
+    assert proc.returncode == 0 and not failed, (proc.returncode, failed[:20], proc.stderr[-2000:])
+    assert re.search(r"^(\d+) checks, 0 failed$", proc.stdout, re.MULTILINE), proc.stdout[-500:]
+    assert int(re.search(r"^(\d+) checks", proc.stdout, re.MULTILINE).group(1)) > 150
 
 
 def test_c_host_runs_each_fmu_like_fmpy(c_host, archives):
-    """A plain C host (dlopen, libpython preloaded, PYTHONPATH) gets FMPy's numbers to 1e-12."""
+    """A plain C host (dlopen) with an empty environment (``env -i``: no LD_PRELOAD, no PYTHONPATH) gets FMPy's
+    numbers to 1e-12; so does one that preloads libpython and sets PYTHONPATH."""
     proc = _run_c_host(c_host, archives, FMU_NAMES)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    preloaded = _run_c_host(c_host, archives, FMU_NAMES, env=preloaded_env())
+    assert preloaded.returncode == 0 and preloaded.stdout == proc.stdout, preloaded.stderr[-2000:]
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = [line.split(",") for line in proc.stdout.splitlines()]
     for name in FMU_NAMES:
@@ -234,15 +294,23 @@ def test_instantiation_cycles_leak_neither_memory_nor_sys_path(fmu_paths, name):
 
 
 def test_a_missing_requirement_is_reported_at_instantiation(c_host, archives, tmp_path):
-    """A C host whose Python cannot import numpy: fmi2Instantiate fails and the FMU says why on stderr (pythonfmu
-    would tell only a host with logging on)."""
+    """A C host whose Python cannot import numpy: fmi2Instantiate returns NULL and the FMU says why and what to
+    install, to the host's logger."""
     fake = tmp_path / "site" / "numpy"
     fake.mkdir(parents=True)
     (fake / "__init__.py").write_text("raise ImportError('numpy is not installed here (test)')\n")
-    env = host_env()
-    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path / "site"), env["PYTHONPATH"]])
+    env = {"PYTHONPATH": str(tmp_path / "site")}
     args = [str(c_host), "1", *_spec(archives["MecanumPlant"])[0]]
     proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 1 and "fmi2Instantiate returned NULL" in proc.stderr
-    assert "FMU MecanumPlant: its Python code cannot be imported (numpy is not installed here (test))" in proc.stderr
+    assert "fmi2Instantiate: ImportError" in proc.stderr and "numpy is not installed here (test)" in proc.stderr
     assert "requirements.txt" in proc.stderr
+
+
+def test_no_python_to_be_had_is_said_at_instantiation(c_host, archives):
+    """A host without Python whose named libpython does not load: NULL, and the message names the variable to set."""
+    env = {native.LIBPYTHON_ENV: "/nonexistent/libpython3.so"}
+    args = [str(c_host), "1", *_spec(archives["MecanumLeader"])[0]]
+    proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 1 and "fmi2Instantiate returned NULL" in proc.stderr
+    assert f"set {native.LIBPYTHON_ENV} to the shared libpython" in proc.stderr
