@@ -194,6 +194,17 @@ class BlockSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
         return True
 
+    def _fmi_step(self, current_time: float, step_size: float, inputs):
+        """The native layer's one call per communication step: the inputs (every input in value-reference order,
+        or None when unchanged), ``do_step``, and the Real outputs in value-reference order, or False when the
+        step is refused (logged, as ``do_step`` does)."""
+        if inputs is not None:
+            self._in = inputs
+        if not self.do_step(current_time, step_size):
+            return False
+        out = self._out
+        return out if self._all_real else [out[i] for i in self._real_outputs]
+
     def _output_list(self, outputs: dict) -> list[float]:
         return [outputs[n] for n in self._out_names]
 

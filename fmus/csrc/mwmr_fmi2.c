@@ -99,6 +99,7 @@ struct instance {
     const mwmr_pyapi *py;
     PyObj *slave, *queue;
     PyObj *set_real, *get_real, *get_integer, *do_step;
+    PyObj *fmi_step; /* the slave's _fmi_step (inputs, do_step, Real outputs in one call), or NULL */
     PyObj *input_vrs, *real_output_vrs, *int_output_vrs; /* lists of value references */
     char **strings;    /* the strings of the last fmi2GetString */
     size_t n_strings;
@@ -552,7 +553,7 @@ static char *resources_from_self(void) {
 
 static void free_python(instance *c) {
     const mwmr_pyapi *py = c->py;
-    PyObj **objs[] = {&c->slave, &c->queue, &c->set_real, &c->get_real, &c->get_integer, &c->do_step,
+    PyObj **objs[] = {&c->slave, &c->queue, &c->set_real, &c->get_real, &c->get_integer, &c->do_step, &c->fmi_step,
                       &c->input_vrs, &c->real_output_vrs, &c->int_output_vrs};
     for (size_t i = 0; i < sizeof objs / sizeof objs[0]; i++) {
         if (*objs[i] && py) py->Py_DecRef(*objs[i]);
@@ -616,6 +617,8 @@ static int make_slave(instance *c, const char *fn) {
     c->get_real = py->PyObject_GetAttrString(slave, "get_real");
     c->get_integer = py->PyObject_GetAttrString(slave, "get_integer");
     c->do_step = py->PyObject_GetAttrString(slave, "do_step");
+    c->fmi_step = py->PyObject_GetAttrString(slave, "_fmi_step"); /* optional: the three calls in one */
+    if (!c->fmi_step) py->PyErr_Clear();
     c->input_vrs = index_vr_list(py, inputs_, n_inputs_);
     c->real_output_vrs = index_vr_list(py, real_outputs_, n_real_outputs_);
     c->int_output_vrs = index_vr_list(py, int_outputs_, n_int_outputs_);
@@ -1516,6 +1519,74 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
     return fmi2Error;
 }
 
+/* fmi2DoStep through the slave's _fmi_step: the inputs (if set since), the step and the Real outputs in one Python
+ * call; the Integer outputs after it. The states and checks are those of the general path below. GIL held. */
+static fmi2Status fast_step(instance *c, double t, double h, PyObj *tt, PyObj *hh) {
+    const mwmr_pyapi *py = c->py;
+    PyObj *values = py->None;
+    if (c->inputs_dirty && n_inputs_) {
+        values = py->PyList_New(n_inputs_);
+        for (int i = 0; values && i < n_inputs_; i++)
+            py->PyList_SetItem(values, i, py->PyFloat_FromDouble(c->reals[inputs_[i]]));
+        if (!values) {
+            c->state = S_ERROR;
+            return py_failed(c, "fmi2DoStep");
+        }
+    } else {
+        py->Py_IncRef(values);
+    }
+    PyObj *r = py->PyObject_CallFunctionObjArgs(c->fmi_step, tt, hh, values, NULL);
+    py->Py_DecRef(values);
+    c->inputs_dirty = 0;
+    if (!r) {
+        c->state = S_ERROR;
+        return py_failed(c, "fmi2DoStep");
+    }
+    drain(c);
+    fmi2Status s = fmi2OK;
+    mwmr_ssize n = py->PyList_Size(r);
+    if (n < 0) { /* not a list: False, the step refused (logged) */
+        py->PyErr_Clear();
+        int ok = py->PyObject_IsTrue(r);
+        py->Py_DecRef(r);
+        if (ok < 0) {
+            c->state = S_ERROR;
+            return py_failed(c, "fmi2DoStep");
+        }
+        c->state = S_STEP_FAILED;
+        c->last_time = t;
+        return fmi2Discard;
+    }
+    int bad = read_numbers(c, r, real_outputs_, n_real_outputs_, c->reals, NULL);
+    py->Py_DecRef(r);
+    if (bad) {
+        c->state = S_ERROR;
+        if (py->PyErr_Occurred()) return py_failed(c, "fmi2DoStep");
+        logf_(c, fmi2Error, "fmi2DoStep: the FMU's _fmi_step returned no list of %d outputs", n_real_outputs_);
+        return fmi2Error;
+    }
+    if (n_int_outputs_) {
+        PyObj *ints = py->PyObject_CallFunctionObjArgs(c->get_integer, c->int_output_vrs, NULL);
+        if (!ints || read_numbers(c, ints, int_outputs_, n_int_outputs_, NULL, c->integers)) s = py_failed(c, "fmi2DoStep");
+        if (ints) py->Py_DecRef(ints);
+    }
+    c->outputs_valid = 1;
+    for (int i = 0; s == fmi2OK && i < n_real_outputs_; i++) {
+        double v = c->reals[real_outputs_[i]];
+        if (!isfinite(v)) {
+            const mwmr_var *var = &MWMR_MODEL.vars[real_outputs_[i]];
+            logf_(c, fmi2Error, "fmi2DoStep: output %s (value reference %u) is %g: the computation left the range of "
+                                "finite numbers (inputs or parameters out of their physical range?)", var->name, var->vr, v);
+            s = fmi2Error;
+        }
+    }
+    if (s == fmi2OK)
+        c->t_next = c->last_time = t + h;
+    else
+        c->state = S_ERROR;
+    return s;
+}
+
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     ENTER("fmi2DoStep", B(S_STEP_COMPLETE));
     (void)noSetPrior;
@@ -1536,6 +1607,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     const mwmr_pyapi *py = c->py;
     fmi2Status s;
     PyObj *tt = py->PyFloat_FromDouble(t), *hh = py->PyFloat_FromDouble(h), *r = NULL;
+    if (c->fmi_step) {
+        s = fast_step(c, t, h, tt, hh);
+        py->Py_DecRef(tt);
+        py->Py_DecRef(hh);
+        py->PyGILState_Release(g);
+        return done(c, s);
+    }
     if (push_inputs(c) || !(r = py->PyObject_CallFunctionObjArgs(c->do_step, tt, hh, NULL))) {
         s = py_failed(c, "fmi2DoStep");
         c->state = S_ERROR;

@@ -84,3 +84,45 @@ def test_integrator_order(method, order):
     assert min(errors) > 1e3 * np.finfo(float).eps, "errors must stay well above round-off"
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     np.testing.assert_allclose(ratios, 2.0**order, rtol=0.1)
+
+
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_stability_interval_of_each_method(method):
+    """One step of the method on x' = -r x multiplies x by g(r h); |g| <= 1 exactly up to the interval used by the
+    step rules (the amplification measured by stepping, not from the formula)."""
+    from mwmr_blocks.dynamics import STABILITY_INTERVAL, integrate
+
+    limit = STABILITY_INTERVAL[method]
+    gain = lambda z: abs(integrate(lambda t, x: [-x[0]], 0.0, [1.0], z, method)[0])  # noqa: E731  (r = 1, h = z)
+    assert gain(limit * 0.999) <= 1.0 < gain(limit * 1.001)
+
+
+def test_plant_refuses_a_step_beyond_its_stability_limit():
+    """The plant's rule (fmus/csrc returns fmi2Discard with the message): a sub-step beyond the stability interval
+    of the fastest wheel mode of (29) is refused; more sub-steps make the same step acceptable."""
+    from mwmr_blocks.params import PlantParams
+    from mwmr_blocks.plant import Plant
+
+    plant = Plant()
+    # the fastest mode from the linear part of (29) by finite differences of the derivative in w (drive 0)
+    z0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    jac = np.array([[(plant.derivative(0.0, [*z0[:3], *(np.eye(4)[j] * 1e-6)], [0.0] * 4)[3 + i]
+                      - plant.derivative(0.0, z0, [0.0] * 4)[3 + i]) / 1e-6 for j in range(4)] for i in range(4)])
+    assert plant.fastest_rate == pytest.approx(-np.linalg.eigvals(jac).real.min(), rel=1e-6)
+    state = plant.initial_state()
+    plant.step_values(0.0, state, [0.0] * 4, 0.99 * plant.max_substep)
+    with pytest.raises(ValueError, match="stability limit"):
+        plant.step_values(0.0, state, [0.0] * 4, 1.01 * plant.max_substep)
+    finer = Plant(params=PlantParams(substeps=2))
+    finer.step_values(0.0, finer.initial_state(), [0.0] * 4, 1.5 * plant.max_substep)
+
+
+def test_controller_refuses_a_step_of_unbounded_work():
+    from mwmr_blocks.controllers import MAX_SUBSTEPS, WheelController
+
+    ctrl = WheelController()
+    state = ctrl.initial_state()
+    u = [1.0] * 12
+    ctrl.step_values(0.0, state, u, MAX_SUBSTEPS * ctrl.params.max_substep)  # the longest accepted step
+    with pytest.raises(ValueError, match="sub-steps"):
+        ctrl.step_values(0.0, state, u, 1e6)
