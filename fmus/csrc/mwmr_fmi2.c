@@ -396,6 +396,21 @@ static int read_numbers(instance *c, PyObj *list, const int *idx, int n, double 
     return 0;
 }
 
+/* fmi2Error naming the first Real output in the cache that is not finite (the values stay, for diagnostics). */
+static fmi2Status check_outputs(instance *c, const char *fn) {
+    for (int i = 0; i < n_real_outputs_; i++) {
+        double v = c->reals[real_outputs_[i]];
+        if (!isfinite(v)) {
+            const mwmr_var *var = &MWMR_MODEL.vars[real_outputs_[i]];
+            logf_(c, fmi2Error, "%s: output %s (value reference %u) is %g: the computation left the range of "
+                                "finite numbers (inputs or parameters out of their physical range?)",
+                  fn, var->name, var->vr, v);
+            return fmi2Error;
+        }
+    }
+    return fmi2OK;
+}
+
 /* Fetch every output from the slave into the caches and check that each Real one is finite. */
 static fmi2Status fetch_outputs(instance *c, const char *fn) {
     const mwmr_pyapi *py = c->py;
@@ -422,17 +437,7 @@ static fmi2Status fetch_outputs(instance *c, const char *fn) {
         }
     }
     c->outputs_valid = 1;
-    for (int i = 0; i < n_real_outputs_; i++) {
-        double v = c->reals[real_outputs_[i]];
-        if (!isfinite(v)) {
-            const mwmr_var *var = &MWMR_MODEL.vars[real_outputs_[i]];
-            logf_(c, fmi2Error, "%s: output %s (value reference %u) is %g: the computation left the range of "
-                                "finite numbers (inputs or parameters out of their physical range?)",
-                  fn, var->name, var->vr, v);
-            return fmi2Error;
-        }
-    }
-    return fmi2OK;
+    return check_outputs(c, fn);
 }
 
 /* ---- entering a call --------------------------------------------------------------------------------- */
@@ -1571,15 +1576,7 @@ static fmi2Status fast_step(instance *c, double t, double h, PyObj *tt, PyObj *h
         if (ints) py->Py_DecRef(ints);
     }
     c->outputs_valid = 1;
-    for (int i = 0; s == fmi2OK && i < n_real_outputs_; i++) {
-        double v = c->reals[real_outputs_[i]];
-        if (!isfinite(v)) {
-            const mwmr_var *var = &MWMR_MODEL.vars[real_outputs_[i]];
-            logf_(c, fmi2Error, "fmi2DoStep: output %s (value reference %u) is %g: the computation left the range of "
-                                "finite numbers (inputs or parameters out of their physical range?)", var->name, var->vr, v);
-            s = fmi2Error;
-        }
-    }
+    if (s == fmi2OK) s = check_outputs(c, "fmi2DoStep");
     if (s == fmi2OK)
         c->t_next = c->last_time = t + h;
     else
