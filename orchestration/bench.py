@@ -122,6 +122,10 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
     return out
 
 
+#: Simulated seconds of the untimed warm-up run of each engine before the paper scenario is timed (ten MPC samples).
+WARMUP_S = 1.0
+
+
 def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) -> dict:
     """The paper scenario with the FMU and the direct engine, side by side, and where the time goes."""
     from .master import prepare_archives, run
@@ -130,6 +134,11 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     system = paper() if stop_time is None else paper().with_overrides(stop_time=stop_time)
     archives = prepare_archives(system, fmu_dir)
     try:
+        # warm-up, untimed: the first run of a process imports scipy.sparse and sets OSQP up at its first MPC
+        # sample, inside the stepping loop; whichever engine ran first would be charged with it
+        warm = system.with_overrides(stop_time=system.start_time + WARMUP_S)
+        for engine in ("fmpy", "direct"):
+            run(warm, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
         walls = {"fmpy": [], "direct": []}
         loops = {"fmpy": [], "direct": []}
         for _ in range(repeats):

@@ -221,15 +221,23 @@ class FMUComponent:
         read after the Real ones."""
         from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
 
+        from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_void_p
+
         dll = self.slave.dll
-        self._c = self.slave.component
-        self._f_set, self._f_get, self._f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
-        self._f_get_int = dll.fmi2GetInteger
+        # the four functions without argtypes, called with arguments that are ctypes objects already (made here
+        # once; t and h are written into two c_double objects): ctypes then converts nothing, which halves the
+        # cost of a call (1.6 -> 0.7 us measured); every argument has exactly the C type of fmi2Functions.h
+        raw = lambda name: CFUNCTYPE(c_int)((name, dll))  # noqa: E731
+        self._c = c_void_p(self.slave.component)
+        self._f_set, self._f_get, self._f_step = raw("fmi2SetReal"), raw("fmi2GetReal"), raw("fmi2DoStep")
+        self._f_get_int = raw("fmi2GetInteger")
+        self._t, self._h, self._no_prior = c_double(), c_double(), c_int(1)
         self._n_int = len(int_vrs)
         self._int_vr = (fmi2ValueReference * max(self._n_int, 1))(*int_vrs)
         self._int_val = (fmi2Integer * max(self._n_int, 1))()
         self._int_np = np.ctypeslib.as_array(self._int_val)[: self._n_int]
         self._n_in, self._n_out = len(in_vrs), len(out_vrs)
+        self._n_int_c, self._n_in_c, self._n_out_c = c_size_t(self._n_int), c_size_t(self._n_in), c_size_t(self._n_out)
         self._in_vr = (fmi2ValueReference * self._n_in)(*in_vrs)
         self._in_val = (fmi2Real * max(self._n_in, 1))()
         self._in_np = np.ctypeslib.as_array(self._in_val)[: self._n_in]
@@ -252,17 +260,18 @@ class FMUComponent:
         seen = self._n_logged
         if self._n_in:
             self._in_np[:] = inputs
-            status = self._f_set(c, self._in_vr, self._n_in, self._in_val)
+            status = self._f_set(c, self._in_vr, self._n_in_c, self._in_val)
             if status > 1:
                 self._status("fmi2SetReal", status, seen)
-        status = self._f_step(c, t, h, 1)
+        self._t.value, self._h.value = t, h
+        status = self._f_step(c, self._t, self._h, self._no_prior)
         if status > 1:
             self._status("fmi2DoStep", status, seen)
-        status = self._f_get(c, self._out_vr, self._n_out, self._out_val)
+        status = self._f_get(c, self._out_vr, self._n_out_c, self._out_val)
         if status > 1:
             self._status("fmi2GetReal", status, seen)
         if self._n_int:
-            status = self._f_get_int(c, self._int_vr, self._n_int, self._int_val)
+            status = self._f_get_int(c, self._int_vr, self._n_int_c, self._int_val)
             if status > 1:
                 self._status("fmi2GetInteger", status, seen)
             out = np.concatenate((self._out_np, self._int_np))
@@ -277,10 +286,10 @@ class FMUComponent:
         diagnostics), or None when they cannot be read.  The native layer refuses a step whose outputs are not
         finite with fmi2Error; these are those outputs, so that the run can say which signal diverged."""
         c = self._c
-        if self._f_get(c, self._out_vr, self._n_out, self._out_val) > 1:
+        if self._f_get(c, self._out_vr, self._n_out_c, self._out_val) > 1:
             return None
         if self._n_int:
-            if self._f_get_int(c, self._int_vr, self._n_int, self._int_val) > 1:
+            if self._f_get_int(c, self._int_vr, self._n_int_c, self._int_val) > 1:
                 return None
             return np.concatenate((self._out_np, self._int_np))
         return self._out_np.copy()
