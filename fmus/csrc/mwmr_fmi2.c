@@ -110,12 +110,22 @@ static int n_inputs_, n_real_outputs_, n_int_outputs_;
 static int *inputs_, *real_outputs_, *int_outputs_; /* variable indices */
 static int lists_ready_ = 0;
 
-static void build_lists(void) {
-    if (lists_ready_) return;
+static int build_lists(void) {
+    mwmr_lock();
+    if (lists_ready_) {
+        mwmr_unlock();
+        return 0;
+    }
     const mwmr_model *m = &MWMR_MODEL;
     inputs_ = calloc((size_t)m->n_vars + 1, sizeof(int));
     real_outputs_ = calloc((size_t)m->n_vars + 1, sizeof(int));
     int_outputs_ = calloc((size_t)m->n_vars + 1, sizeof(int));
+    if (!inputs_ || !real_outputs_ || !int_outputs_) {
+        free(inputs_), free(real_outputs_), free(int_outputs_);
+        inputs_ = real_outputs_ = int_outputs_ = NULL;
+        mwmr_unlock();
+        return -1;
+    }
     for (int i = 0; i < m->n_vars; i++) {
         const mwmr_var *v = &m->vars[i];
         if (v->causality == MWMR_INPUT) inputs_[n_inputs_++] = i;
@@ -123,6 +133,8 @@ static void build_lists(void) {
         if (v->causality == MWMR_OUTPUT && v->type == MWMR_INTEGER) int_outputs_[n_int_outputs_++] = i;
     }
     lists_ready_ = 1;
+    mwmr_unlock();
+    return 0;
 }
 
 /* ---- the registries of live instances and states (every pointer a host hands back is looked up) --------- */
@@ -599,7 +611,10 @@ static int make_slave(instance *c, const char *fn) {
             return -1;
         }
         py->Py_DecRef(r);
-        boot_ = globals;
+        if (boot_) /* another thread made it while this one ran the text (Python may switch threads there) */
+            py->Py_DecRef(globals);
+        else
+            boot_ = globals;
     }
     PyObj *load = py->PyDict_GetItemString(boot_, "load");
     PyObj *a[6];
@@ -687,9 +702,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         logf_(&probe, fmi2Error, "fmi2Instantiate: %s", why);
         return NULL;
     }
-    build_lists();
-    instance *c = calloc(1, sizeof *c);
-    if (!c) return NULL;
+    instance *c = build_lists() ? NULL : calloc(1, sizeof *c);
+    if (!c) {
+        logf_(&probe, fmi2Error, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
     c->magic = MWMR_INSTANCE_MAGIC;
     c->name = malloc(strlen(name) + 1);
     c->reals = calloc((size_t)m->n_vars + 1, sizeof(double));
