@@ -65,7 +65,8 @@ class BlockSlave(Fmi2Slave):
         self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
         # inputs and outputs as lists in the block's order (``step_values`` reads and returns them so)
         self._in_names, self._out_names = self.BLOCK.inputs, self.BLOCK.outputs
-        self._in: list[float] = [0.0] * len(self._in_names)
+        start = self.MODEL.input_start()
+        self._in: list[float] = [start.get(n, 0.0) for n in self._in_names]
         self._out: list[float] = [0.0] * len(self._out_names)
         self._in_index = {n: i for i, n in enumerate(self._in_names)}
         self._out_index = {n: i for i, n in enumerate(self._out_names)}

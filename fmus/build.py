@@ -35,7 +35,7 @@ from xml.etree import ElementTree as ET
 
 from . import FMU_NAMES, native
 from .models import MODELS, Model, interface
-from .variables import UNITS
+from .variables import DISPLAY_UNITS, UNITS, display_unit
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -103,7 +103,8 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
     """modelDescription.xml of pythonfmu completed with units, dependencies, initial unknowns and the
     default experiment (see the module docstring)."""
     root = ET.fromstring(xml_text)
-    units = {v.name: v.unit for v in interface(model.name).values() if v.kind == "real"}
+    table = interface(model.name)
+    units = {v.name: v.unit for v in table.values() if v.kind == "real"}
     variables = root.find("ModelVariables")
     used: list[str] = []
     output_indices = []
@@ -115,8 +116,18 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
                 real.set("start", _XSD_INF[start])
             unit = units[sv.get("name")]
             real.set("unit", unit)
+            shown = display_unit(unit, sv.get("description") or "")
+            if shown:
+                real.set("displayUnit", shown)
             if unit not in used:
                 used.append(unit)
+        param = table[sv.get("name")].parameter
+        typed = real if real is not None else sv.find("Integer")
+        if param is not None and typed is not None:  # the dataclass range, the one source of the checks
+            cast = float if param.kind == "real" else int
+            for attr, bound in (("min", param.lo), ("max", param.hi)):
+                if bound is not None:
+                    typed.set(attr, repr(cast(bound)) if cast is float else str(cast(bound)))
         if sv.get("causality") == "output":
             output_indices.append(index)
     root.set("variableNamingConvention", "flat")  # every name is a flat identifier (check_name)
@@ -127,6 +138,8 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
         u = ET.SubElement(unit_defs, "Unit", name=unit)
         if UNITS[unit]:
             ET.SubElement(u, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+        for name, factor in DISPLAY_UNITS.get(unit, ()):
+            ET.SubElement(u, "DisplayUnit", name=name, factor=repr(factor))
     root.append(unit_defs)
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(model.stop_time)),
                   stepSize=repr(float(model.step_size)))

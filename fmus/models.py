@@ -39,6 +39,9 @@ class ParamVar:
     default: Any
     unit: str
     description: str
+    #: the dataclass range (None: unbounded); declared as min/max in modelDescription.xml
+    lo: float | None = None
+    hi: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,10 +74,11 @@ def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
                 units = element_units(meta["unit"], meta["length"])
                 for i in range(meta["length"]):
                     out.append(ParamVar(f"{g.prefix}{f.name}_{i + 1}", g.key, f.name, i, kind, default[i],
-                                        units[i], f"{doc}, component {i + 1}"))
+                                        units[i], f"{doc}, component {i + 1}", meta["lo"], meta["hi"]))
             else:
                 unit = "" if kind == "string" else (meta["unit"] or "1")
-                out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc))
+                out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc,
+                                    meta["lo"], meta["hi"]))
     return out
 
 
@@ -129,6 +133,8 @@ class Model:
     step_size: float = 0.01
     variable_step: bool = True
     stop_time: float = 80.0
+    #: start values of inputs other than 0, from the parameter defaults (the value before any fmi2SetReal)
+    input_start: Callable[[], dict[str, float]] = dict
 
     def block_from_values(self, values: dict[str, Any]) -> Block:
         """The block for FMU parameter ``values`` by name (defaults for the others): the adapter and the
@@ -140,6 +146,15 @@ def _controller(params: dict[str, Params]) -> Block:
     p = dataclasses.replace(params["controller"], eso=params["eso"], asmc=params["asmc"], smc=params["smc"],
                             ratsmc=params["ratsmc"], robot=params["robot"])
     return WheelControllerBlock(p)
+
+
+def _controller_input_start() -> dict[str, float]:
+    """The wheel controller's inputs start where its observer does (w_d = w = w_hat(0), the paper's w(0); w_d_dot
+    = 0): run alone with its defaults, every error and the observer's is 0 and it commands only the friction
+    compensation H_n w (9) of its default speeds (below 1 N m) instead of the start-up torque of an observer
+    that is off by w_hat(0)."""
+    w0 = ControllerParams().w_hat0
+    return {**{f"w_d{i + 1}": float(v) for i, v in enumerate(w0)}, **{f"w{i + 1}": float(v) for i, v in enumerate(w0)}}
 
 
 MODELS: dict[str, Model] = {m.name: m for m in (
@@ -171,7 +186,7 @@ MODELS: dict[str, Model] = {m.name: m for m in (
           "max_substep (default 0.1 s; the ESO is unstable above 0.134 s)",
           (Group("controller", ControllerParams), Group("eso", ESOParams, "eso_"), Group("asmc", ESOASMCParams, "asmc_"),
            Group("smc", SMCParams, "smc_"), Group("ratsmc", RATSMCParams, "ratsmc_"), Group("robot", RobotParams)),
-          WheelControllerBlock, _controller),
+          WheelControllerBlock, _controller, input_start=_controller_input_start),
 )}
 if tuple(MODELS) != FMU_NAMES:  # pragma: no cover - a model added in one place only
     raise RuntimeError(f"fmus.models.MODELS {tuple(MODELS)} and fmus.FMU_NAMES {FMU_NAMES} differ")

@@ -6,6 +6,7 @@ Parameter variables take their unit and description from the metadata of the par
 
 from __future__ import annotations
 
+import math
 import re
 
 #: FMI 2.0 ``BaseUnit`` exponents of every unit used (kg, m, s, rad); "1" is dimensionless.
@@ -24,6 +25,23 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
 }
+
+#: Display units offered per unit (name, factor: display value = factor * value), declared in UnitDefinitions.
+DISPLAY_UNITS: dict[str, tuple[tuple[str, float], ...]] = {
+    "rad": (("deg", 180.0 / math.pi),),
+    "rad/s": (("deg/s", 180.0 / math.pi), ("rpm", 30.0 / math.pi)),
+    "rad/s2": (("deg/s2", 180.0 / math.pi),),
+}
+
+
+def display_unit(unit: str, description: str) -> str | None:
+    """The display unit a variable is shown in by default: degrees for angles and yaw rates, rpm for wheel
+    speeds (their description says "wheel"), None for the others."""
+    if unit == "rad/s":
+        return "rpm" if "wheel" in description else "deg/s"
+    offered = DISPLAY_UNITS.get(unit)
+    return offered[0][0] if offered else None
+
 
 _WHEEL = ("front-left", "front-right", "rear-left", "rear-right")
 

@@ -396,3 +396,61 @@ def test_fmu_bytecode_matches_its_sources(fmu, fmu_paths):
             assert data[:4] == importlib.util.MAGIC_NUMBER, pyc
             assert int.from_bytes(data[4:8], "little") == 0b11, f"{pyc} is not a checked-hash pyc"
             assert data[8:16] == importlib.util.source_hash(z.read(src)), f"{pyc} was compiled from another source"
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_ranges_and_display_units_are_declared(fmu, fmu_paths):
+    """Every parameter whose dataclass field has a range declares it as min/max (read here from the field
+    metadata itself, the one source of the checks); angles and angular speeds offer deg, deg/s and rpm."""
+    import dataclasses
+
+    from fmus.models import MODELS
+
+    with zipfile.ZipFile(fmu_paths[fmu]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    ranges = {}
+    for g in MODELS[fmu].groups:
+        for f in dataclasses.fields(g.cls):
+            if f.metadata and not f.metadata["choices"]:
+                names = ([f"{g.prefix}{f.name}_{i + 1}" for i in range(f.metadata["length"])]
+                         if f.metadata["length"] else [f"{g.prefix}{f.name}"])
+                for n in names:
+                    ranges[n] = (f.metadata["lo"], f.metadata["hi"])
+    checked = 0
+    for sv in root.find("ModelVariables").findall("ScalarVariable"):
+        typed = sv.find("Real") if sv.find("Real") is not None else sv.find("Integer")
+        if sv.get("causality") != "parameter" or typed is None or sv.get("name") not in ranges:
+            continue
+        lo, hi = ranges[sv.get("name")]
+        for attr, bound in (("min", lo), ("max", hi)):
+            got = typed.get(attr)
+            assert (got is None) == (bound is None), (sv.get("name"), attr, got, bound)
+            if bound is not None:
+                assert float(got) == float(bound)
+                checked += 1
+    assert checked > 0
+    units = {u.get("name"): {d.get("name"): float(d.get("factor")) for d in u.findall("DisplayUnit")}
+             for u in root.find("UnitDefinitions").findall("Unit")}
+    if "rad" in units:
+        assert units["rad"]["deg"] == pytest.approx(math.degrees(1.0), rel=1e-15)
+    if "rad/s" in units:
+        assert units["rad/s"]["rpm"] == pytest.approx(60.0 / (2.0 * math.pi), rel=1e-15)
+    for sv in root.find("ModelVariables").findall("ScalarVariable"):
+        real = sv.find("Real")
+        if real is not None and real.get("displayUnit"):
+            assert real.get("displayUnit") in units[real.get("unit")]
+
+
+def test_a_default_wheel_controller_run_alone_is_quiet(drive):
+    """Its inputs start at its observer's initial estimate w_hat(0) (w_d = w, w_d_dot = 0): every error is 0 and it
+    commands only the friction compensation lambda w of (9) (the nominal H_n w), not a start-up torque."""
+    from mwmr_blocks.params import ControllerParams, RobotParams
+
+    d = drive("WheelController", "quiet")
+    taus = [f"tau{i + 1}" for i in range(4)]
+    for k in range(10):
+        d.c.do_step(k * 0.01, 0.01)
+        out = d.get([*taus, "e1_1", "f_hat1"])
+        assert out["e1_1"] == 0.0 and abs(out["f_hat1"]) < 1e-12
+    expected = [RobotParams().lam * w for w in ControllerParams().w_hat0]
+    assert [d.get([t])[t] for t in taus] == pytest.approx(expected, abs=1e-9)
