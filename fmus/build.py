@@ -33,7 +33,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from . import FMU_NAMES, native
+from . import FMU_NAMES, documentation, native
 from .models import MODELS, Model, interface
 from .variables import DISPLAY_UNITS, UNITS, display_unit
 
@@ -268,7 +268,12 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
                            "native_layer": "mwmr-fmi FMI 2.0 co-simulation layer (fmus/csrc)"}, indent=1).encode()
         # pythonfmu's own binaries and the files only they read (the slave module's name, its copy of the script)
         pythonfmu_only = {f"resources/{name}.py", "resources/slavemodule.txt"}
-        _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library,
+        version = ET.fromstring(xml).get("version") or ""
+        docs = {"documentation/index.html": documentation.index_html(model, ET.fromstring(xml).get("guid"),
+                                                                      version).encode("utf-8"),
+                "documentation/licenses/LICENSE.txt": documentation.license_text().encode("utf-8"),
+                "model.png": documentation.pictogram_png(model)}
+        _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library, **docs,
                        "resources/mwmr_boot.py": (HERE / "boot.py").read_bytes(),
                        native.PYTHON_RECORD: native.python_record().encode(), **_bytecode(root)},
                  drop=lambda entry: entry.startswith("binaries/") or entry in pythonfmu_only)

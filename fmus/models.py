@@ -20,7 +20,7 @@ from mwmr_blocks.leader import Leader
 from mwmr_blocks.mpc import FormationMPC as FormationMPCBlock
 from mwmr_blocks.params import (ControllerParams, DisturbanceParams, ESOASMCParams, ESOParams, LeaderParams,
                                 MPCParams, ParameterError, Params, PlantParams, RATSMCParams, RobotParams,
-                                SMCParams)
+                                SMCParams, range_text)
 from mwmr_blocks.plant import Plant
 
 from . import FMU_NAMES
@@ -42,6 +42,8 @@ class ParamVar:
     #: the dataclass range (None: unbounded); declared as min/max in modelDescription.xml
     lo: float | None = None
     hi: float | None = None
+    #: the allowed values as the initialisation check words them ("a number in (0, inf)", "one of 'osqp', ...")
+    valid: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,11 +76,12 @@ def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
                 units = element_units(meta["unit"], meta["length"])
                 for i in range(meta["length"]):
                     out.append(ParamVar(f"{g.prefix}{f.name}_{i + 1}", g.key, f.name, i, kind, default[i],
-                                        units[i], f"{doc}, component {i + 1}", meta["lo"], meta["hi"]))
+                                        units[i], f"{doc}, component {i + 1}", meta["lo"], meta["hi"],
+                                        range_text(meta)))
             else:
                 unit = "" if kind == "string" else (meta["unit"] or "1")
                 out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc,
-                                    meta["lo"], meta["hi"]))
+                                    meta["lo"], meta["hi"], range_text(meta)))
     return out
 
 
@@ -135,6 +138,8 @@ class Model:
     stop_time: float = 80.0
     #: start values of inputs other than 0, from the parameter defaults (the value before any fmi2SetReal)
     input_start: Callable[[], dict[str, float]] = dict
+    #: how the FMU is wired into a formation (its documentation page says it)
+    connect: str = ""
 
     def block_from_values(self, values: dict[str, Any]) -> Block:
         """The block for FMU parameter ``values`` by name (defaults for the others): the adapter and the
@@ -163,13 +168,18 @@ MODELS: dict[str, Model] = {m.name: m for m in (
           "velocity and wheel speeds. Any communication step: the pose (4) is integrated by method (euler / rk4) "
           "in substeps equal sub-steps",
           (Group("leader", LeaderParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), Leader,
-          lambda p: Leader(p["leader"], p["robot"])),
+          lambda p: Leader(p["leader"], p["robot"]),
+          connect="No inputs. Its pose x, y, theta and body velocity vx, vy, omega feed x_l, y_l, theta_l, vx_l, vy_l, "
+                  "omega_l of every follower's FormationMPC (one leader for any number of followers)."),
     Model("MecanumPlant",
           "Mecanum robot of Wang et al. 2021: wheel dynamics (29) with torque saturation (30), disturbance f_dis "
           "and world kinematics (4); true parameters may differ from nominal. Any communication step: integrated "
           "by method (euler / rk4) in substeps equal sub-steps",
           (Group("robot", RobotParams), Group("plant", PlantParams), Group("disturbance", DisturbanceParams, "dist_")),
-          Plant, lambda p: Plant(p["robot"], p["plant"], p["disturbance"])),
+          Plant, lambda p: Plant(p["robot"], p["plant"], p["disturbance"]),
+          connect="Inputs tau1..tau4 from the WheelController's tau1..tau4 (the plant saturates them at tau_max). Its "
+                  "pose x, y, theta feeds the FormationMPC's x_f, y_f, theta_f, and its wheel speeds w1..w4 the "
+                  "WheelController's w1..w4."),
     Model("FormationMPC",
           "Formation MPC of Wang et al. 2021 for one follower (the stacked problem (17) is separable): linear model "
           "(16)-(18), increments, bounds (20), QP (24) by osqp, the delayed projection network (25)-(28) or cvxpy. "
@@ -178,7 +188,10 @@ MODELS: dict[str, Model] = {m.name: m for m in (
           "(fmi2Discard, with a message)",
           (Group("mpc", MPCParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), FormationMPCBlock,
           lambda p: FormationMPCBlock(p["mpc"], p["robot"]), step_size=0.1,
-          variable_step=False),  # the step must stay one divisor of Ts (the sample count is in the state)
+          variable_step=False,  # the step must stay one divisor of Ts (the sample count is in the state)
+          connect="Inputs x_l, y_l, theta_l, vx_l, vy_l, omega_l from the MecanumLeader and x_f, y_f, theta_f from "
+                  "this follower's MecanumPlant; the formation offset is the parameter offset_1..3. Its desired wheel "
+                  "speeds w_d1..4 and accelerations w_d_dot1..4 feed the WheelController."),
     Model("WheelController",
           "Wheel dynamics controller of Wang et al. 2021: parameter controller = eso-asmc | smc | ratsmc; nominal "
           "robot parameters; outputs the commanded torque (unsaturated), f_hat, s, e1, e2. Any communication step: "
@@ -186,7 +199,9 @@ MODELS: dict[str, Model] = {m.name: m for m in (
           "max_substep (default 0.1 s; the ESO is unstable above 0.134 s)",
           (Group("controller", ControllerParams), Group("eso", ESOParams, "eso_"), Group("asmc", ESOASMCParams, "asmc_"),
            Group("smc", SMCParams, "smc_"), Group("ratsmc", RATSMCParams, "ratsmc_"), Group("robot", RobotParams)),
-          WheelControllerBlock, _controller, input_start=_controller_input_start),
+          WheelControllerBlock, _controller, input_start=_controller_input_start,
+          connect="Inputs w_d1..4 and w_d_dot1..4 from the FormationMPC, w1..w4 from the MecanumPlant; its commanded "
+                  "torques tau1..tau4 feed the plant. Step it at the plant's step (0.01 s in the paper scenario)."),
 )}
 if tuple(MODELS) != FMU_NAMES:  # pragma: no cover - a model added in one place only
     raise RuntimeError(f"fmus.models.MODELS {tuple(MODELS)} and fmus.FMU_NAMES {FMU_NAMES} differ")

@@ -38,7 +38,8 @@ def param(default: Any, *, unit: str, symbol: str, eq: str, doc: str, lo: float 
     return field(default=default, metadata=meta)
 
 
-def _range_text(meta: dict) -> str:
+def range_text(meta: dict) -> str:
+    """The allowed values of a field with metadata ``meta``, in words (used by the checks' messages)."""
     if meta["choices"] is not None:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     lo = -INF if meta["lo"] is None else meta["lo"]
@@ -92,7 +93,7 @@ class Params:
     def _check_scalar(self, name: str, value: Any, meta: dict) -> Any:
         if meta["choices"] is not None:
             if not isinstance(value, str) or value not in meta["choices"]:
-                self._fail(name, value, _range_text(meta))
+                self._fail(name, value, range_text(meta))
             return value
         if isinstance(value, bool) and not meta["integer"]:
             # booleans are flags (no range); keep them as they are
@@ -101,27 +102,27 @@ class Params:
         try:
             number = float(value)
         except (TypeError, ValueError):
-            self._fail(name, value, _range_text(meta))
+            self._fail(name, value, range_text(meta))
         if math.isnan(number) or (math.isinf(number) and not meta["allow_inf"]):
-            self._fail(name, value, _range_text(meta))
+            self._fail(name, value, range_text(meta))
         if meta["integer"]:
             if number != int(number):
-                self._fail(name, value, _range_text(meta))
+                self._fail(name, value, range_text(meta))
             number = int(number)
         lo, hi = meta["lo"], meta["hi"]
         if lo is not None and (number < lo or (meta["lo_open"] and number == lo)):
-            self._fail(name, value, _range_text(meta))
+            self._fail(name, value, range_text(meta))
         if hi is not None and (number > hi or (meta["hi_open"] and number == hi)):
-            self._fail(name, value, _range_text(meta))
+            self._fail(name, value, range_text(meta))
         return number
 
     def _check_vector(self, name: str, value: Any, meta: dict) -> None:
         try:
             items = tuple(value)
         except TypeError:
-            self._fail(name, value, f"a sequence of {meta['length']} values, each {_range_text(meta)}")
+            self._fail(name, value, f"a sequence of {meta['length']} values, each {range_text(meta)}")
         if len(items) != meta["length"]:
-            self._fail(name, value, f"a sequence of {meta['length']} values, each {_range_text(meta)}")
+            self._fail(name, value, f"a sequence of {meta['length']} values, each {range_text(meta)}")
         checked = tuple(self._check_scalar(f"{name}[{i}]", v, meta) for i, v in enumerate(items))
         object.__setattr__(self, name, checked)
 
@@ -140,7 +141,7 @@ class Params:
                     symbol=f.metadata["symbol"],
                     eq=f.metadata["eq"],
                     doc=f.metadata["doc"],
-                    range=_range_text(f.metadata),
+                    range=range_text(f.metadata),
                 )
             )
         return rows

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import zipfile
 from xml.etree import ElementTree as ET
 
@@ -454,3 +455,32 @@ def test_a_default_wheel_controller_run_alone_is_quiet(drive):
         assert out["e1_1"] == 0.0 and abs(out["f_hat1"]) < 1e-12
     expected = [RobotParams().lam * w for w in ControllerParams().w_hat0]
     assert [d.get([t])[t] for t in taus] == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("fmu", FMU_NAMES)
+def test_fmus_document_themselves(fmu, fmu_paths):
+    """documentation/index.html (well-formed XHTML naming every variable with its unit and the paper's equations),
+    the project's license, and model.png (a PNG of the declared size)."""
+    import io
+    from pathlib import Path
+
+    import matplotlib.image
+
+    from fmus.documentation import PICTOGRAM_PX
+    from fmus.models import interface
+
+    with zipfile.ZipFile(fmu_paths[fmu]) as z:
+        page = z.read("documentation/index.html").decode("utf-8")
+        license_text = z.read("documentation/licenses/LICENSE.txt").decode("utf-8")
+        png = z.read("model.png")
+    root = ET.fromstring(page)  # XHTML: parses as XML
+    ns = {"h": "http://www.w3.org/1999/xhtml"}
+    cells = [[(td.text or "") for td in tr.findall("h:td", ns)] for tr in root.iter("{http://www.w3.org/1999/xhtml}tr")]
+    rows = {c[0]: c for c in cells if c}
+    for v in interface(fmu).values():
+        assert v.name in rows, v.name
+        assert rows[v.name][1] == v.causality and rows[v.name][3] == v.unit
+    assert re.search(r"\(\d+\)", page) and "simulate_fmu" in page
+    assert license_text == (Path(__file__).resolve().parents[2] / "LICENSE").read_text()
+    image = matplotlib.image.imread(io.BytesIO(png), format="png")
+    assert image.shape[:2] == (PICTOGRAM_PX, PICTOGRAM_PX)
