@@ -20,6 +20,16 @@ def _build_fmus(args) -> int:
             found = validate_fmu(str(path))
             problems += len(found)
             print("  fmpy validation: " + ("no problems found" if not found else "; ".join(map(str, found))))
+    if args.cross_check:
+        from fmpy.cross_check.validate_vendor_repo import validate_repo
+
+        from .crosscheck import write_tree
+
+        for folder in write_tree(args.cross_check, args.out):
+            print(folder)
+        _, _, found = validate_repo(args.cross_check)  # (test FMUs, results, problems)
+        problems += len(found)
+        print("  fmpy.cross_check validation: " + ("no problems found" if not found else "; ".join(map(str, found))))
     return 1 if problems else 0
 
 
@@ -301,6 +311,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default: $MWMR_FMU_DIR, else ~/.cache/mwmr-fmi/fmus/<source hash>)")
     p.add_argument("--validate", action="store_true", help="validate each FMU with FMPy (exit 1 on a problem)")
+    p.add_argument("--cross-check", default=None, metavar="DIR",
+                   help="also write the fmi-cross-check tree DIR/fmus/2.0/cs/linux64/mwmr-fmi/<version>/<Model>/ "
+                        "(the FMU, _in.csv, _ref.csv, _ref.opt, ReadMe.md from the paper scenario's first 10 s) and "
+                        "validate it with fmpy.cross_check")
     p.set_defaults(func=_build_fmus)
 
     p = sub.add_parser("export-ssp", help="a scenario or system file as an SSP 1.0 archive with its FMUs",
