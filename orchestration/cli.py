@@ -168,7 +168,8 @@ def _export_ssp(args) -> int:
     from .ssp import export_ssp
 
     try:
-        print(export_ssp(resolve(args.scenario), args.out, args.fmu_dir))
+        system = resolve(args.scenario)
+        print(export_ssp(system.single_rate() if args.single_rate else system, args.out, args.fmu_dir))
     except ValueError as exc:
         print(f"mwmr export-ssp: {exc}", file=sys.stderr)
         return 2
@@ -322,6 +323,9 @@ def make_parser() -> argparse.ArgumentParser:
                                                   "resources/, OSP step annotations); scenarios"))
     p.add_argument("scenario", metavar="SCENARIO_OR_FILE", help="a built-in scenario name or a system file (TOML)")
     p.add_argument("--out", required=True, metavar="FILE.ssp", help="the .ssp file to write")
+    p.add_argument("--single-rate", action="store_true",
+                   help="every component at the base step (for hosts with one step size: the MPC samples every Ts "
+                        "inside and holds its outputs in between)")
     _fmu_dir_option(p)
     p.set_defaults(func=_export_ssp)
 

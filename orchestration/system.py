@@ -143,6 +143,11 @@ class System:
         rank = {f: i for i, f in enumerate(DEFAULT_ORDER)}
         return sorted(self.components, key=lambda c: rank.get(c.fmu, len(rank)))
 
+    def single_rate(self) -> "System":
+        """The system with every component at the base step (for hosts with one step size): the MPC then samples
+        every Ts inside and holds its outputs in between, which FormationMPC accepts for h = Ts / r."""
+        return dataclasses.replace(self, components=[dataclasses.replace(c, step=None) for c in self.components])
+
     def with_overrides(self, *, stop_time=None, coupling=None, parameters_by_fmu: dict | None = None) -> "System":
         """A copy with the stop time, coupling or parameters of every component of an FMU replaced."""
         comps = []

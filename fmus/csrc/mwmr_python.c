@@ -5,9 +5,10 @@
  *    host: the FMU then runs in the host's environment, as any Python FMU does);
  * 2. a libpython already in the process but not started (a C host that preloaded one): started here;
  * 3. the libpython named by MWMR_FMU_LIBPYTHON, else the one in resources/mwmr_python.txt ("libpython=" line),
- *    loaded with its symbols global and never unloaded, then started here with PYTHONHOME set to the "home="
- *    line (only when PYTHONHOME is unset and the recorded library is used) and the "site=" folders added as
- *    site directories (so the environment the FMU was built in provides numpy, scipy and osqp).
+ *    loaded with its symbols global and never unloaded, then started here; with the recorded library,
+ *    PYTHONHOME is set to the "home=" line (only when unset) and the "site=" folders are added as site
+ *    directories (so the environment the FMU was built in provides numpy, scipy and osqp); with the variable's,
+ *    that Python finds its packages in its own site-packages and PYTHONPATH.
  * A started interpreter has no signal handlers of its own (Py_InitializeEx(0)), releases the GIL at once and
  * is never finalised (the host may unload this library; the interpreter stays).
  */
@@ -193,7 +194,9 @@ static const mwmr_pyapi *start(const char *resources, char *why, size_t whylen) 
             return NULL;
         }
         embedded_ = 1;
-        int rc = add_site_dirs(sites, why, whylen);
+        /* the record's site folders belong to the recorded Python: another one (the variable) finds its packages
+         * in its own site-packages and PYTHONPATH */
+        int rc = use_env ? 0 : add_site_dirs(sites, why, whylen);
         api_.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
         if (rc) {
             free(record);

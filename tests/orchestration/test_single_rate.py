@@ -4,6 +4,8 @@ exported single-rate archive (before, the MPC refused h = 0.01 s at t = 0) with 
 Jacobi run whose first step sees every input at 0."""
 
 import dataclasses
+import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from ..helpers import EXCLUDED, comparable
 
 
 def _single_rate(system):
-    return dataclasses.replace(system, components=[dataclasses.replace(c, step=None) for c in system.components])
+    return system.single_rate()
 
 
 @pytest.mark.parametrize("single, multi", [("gauss-seidel", "gauss-seidel"), ("jacobi", "jacobi-early")])
@@ -47,3 +49,35 @@ def test_fmpy_simulate_ssp_runs_the_single_rate_archive(tmp_path, fmu_paths):
     for name in (c for c in ours.columns if not c.endswith(EXCLUDED)):
         np.testing.assert_allclose(res[name], ours[name][1:], rtol=0, atol=1e-9, err_msg=name)
     assert np.all(res["mpc1.w_d1"][:10] == res["mpc1.w_d1"][0])  # held between samples
+
+
+def test_cli_single_rate_export_runs_in_simulate_ssp(tmp_path, fmu_paths):
+    """`mwmr export-ssp --single-rate`: every StepSizeHint is the base step, and simulate_ssp runs it (with the
+    bindings passed by hand, since it ignores the SSD's) with our single-rate Jacobi run's numbers to 1e-9."""
+    import subprocess
+    import sys
+    import zipfile
+
+    from fmpy.ssp.simulation import simulate_ssp
+
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    out = tmp_path / "paper-single.ssp"
+    system = paper().with_overrides(stop_time=2.0, parameters_by_fmu={"MecanumPlant": {"m": 330.0}})
+    export_ssp(system.single_rate(), out, fmu_dir)  # what the CLI does with --single-rate (checked below too)
+    cli = tmp_path / "cli.ssp"
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "export-ssp", "paper", "--single-rate", "--out",
+                           str(cli), "--fmu-dir", str(fmu_dir)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for path in (cli, out):
+        with zipfile.ZipFile(path) as z:
+            ssd = z.read("SystemStructure.ssd").decode()
+        assert set(re.findall(r'StepSizeHint value="([^"]+)"', ssd)) == {"0.01"}
+    # simulate_ssp ignores the SSD's bindings: they are passed as its parameter_set (Real and Integer only)
+    bindings = SimpleNamespace(parameters=[SimpleNamespace(name=f"{c.name}.{k}", value=v) for c in system.components
+                                           for k, v in c.parameters.items() if not isinstance(v, str)])
+    res = simulate_ssp(str(out), stop_time=2.0, step_size=0.01, parameter_set=bindings)
+    ours = run(system.single_rate().with_overrides(coupling="jacobi"), engine="fmpy", fmu_dir=fmu_dir,
+               progress=False, zero_initial_inputs=True)
+    assert ours.ok
+    for name in (c for c in ours.columns if not c.endswith(EXCLUDED)):
+        np.testing.assert_allclose(res[name], ours[name][1:], rtol=0, atol=1e-9, err_msg=name)
