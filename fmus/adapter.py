@@ -12,7 +12,8 @@ block from them; everything else is here, once:
 - errors: the native layer turns a Python exception into ``fmi2Error`` with its message.  An invalid
   parameter raises :class:`InitialisationError` from ``exit_initialization_mode`` (the message names the FMU
   variable, the value and the allowed range); ``do_step`` reports a step it refuses (an input or step size the
-  block does not accept) by returning False (``fmi2Discard``) with an ``fmi2Error`` log message; an
+  block does not accept: a ValueError) by returning False (``fmi2Discard``) with an ``fmi2Error`` log message,
+  and lets any other exception through (``fmi2Error``, the traceback logged); an
   undecodable or foreign state raises from ``_fmu_state_from_bytes``/``_set_fmu_state``, the instance unchanged;
 - state: ``_get_fmu_state``/``_set_fmu_state`` save the block's full state (ESO estimates, adaptive gains,
   integrals, u(k-1), the QP warm start), the parameters, inputs, outputs and lifecycle flags, JSON-safe.
@@ -185,11 +186,9 @@ class BlockSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} refused: {exc}",
                      Fmi2Status.error)
             return False
-        except Exception as exc:
-            self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} failed: {exc}",
-                     Fmi2Status.error)
+        except Exception:  # not a refusal but a failure of the computation: fmi2Error (the layer adds the message)
             self.log(traceback.format_exc(), Fmi2Status.error, category="logAll")
-            return False
+            raise
         self._state, self._out = state, out if type(out) is list else list(out)  # (get_real hands it over)
         if note is not None:  # the block's diagnostic (a failed QP and its fallback, say)
             self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)

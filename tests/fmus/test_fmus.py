@@ -484,3 +484,29 @@ def test_fmus_document_themselves(fmu, fmu_paths):
     assert license_text == (Path(__file__).resolve().parents[2] / "LICENSE").read_text()
     image = matplotlib.image.imread(io.BytesIO(png), format="png")
     assert image.shape[:2] == (PICTOGRAM_PX, PICTOGRAM_PX)
+
+
+def test_a_python_exception_in_a_step_is_an_error_status_with_its_message(drive, monkeypatch):
+    """Not a refusal (fmi2Discard) but a failure of the computation: fmi2Error with the exception's text, and the
+    instance in the error state (4.2.4), from which fmi2Reset brings it back."""
+    import sys
+
+    d = drive("MecanumPlant", "boom")
+    plant = sys.modules[f"{private_package('MecanumPlant', source_hash())}.mwmr_blocks.plant"].Plant
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("injected failure (test)")
+
+    monkeypatch.setattr(plant, "update", boom)
+    with pytest.raises(ComponentError) as err:
+        d.c.do_step(0.0, 0.01)
+    assert err.value.status == "ERROR" and "RuntimeError: injected failure (test)" in err.value.messages[-1]
+    with pytest.raises(ComponentError) as err:
+        d.c.do_step(0.0, 0.01)
+    assert "not allowed in state error" in err.value.messages[-1]
+    monkeypatch.undo()
+    d.c.reset()
+    d.c.setup(0.0)
+    d.c.enter_initialization()
+    d.c.exit_initialization()
+    d.c.do_step(0.0, 0.01)
