@@ -141,6 +141,12 @@ class Model:
     #: how the FMU is wired into a formation (its documentation page says it)
     connect: str = ""
 
+    def check(self, values: dict[str, Any], step: float) -> None:
+        """The rules that relate the parameters ``values`` to a communication ``step`` (the block's
+        ``check_step``: the MPC's Ts / h, the plant's stability limit, the controller's sub-step bound), before
+        anything runs; a ValueError says which.  A bad parameter raises ParameterError naming it."""
+        self.block_from_values(values).check_step(step)
+
     def block_from_values(self, values: dict[str, Any]) -> Block:
         """The block for FMU parameter ``values`` by name (defaults for the others): the adapter and the
         ``direct`` engine build the same block this way.  A bad value raises ParameterError naming it."""

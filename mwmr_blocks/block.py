@@ -92,7 +92,12 @@ class Block:
                              f"({', '.join(self.inputs)})")
         if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"step size dt = {dt!r} is invalid: must be a positive finite number")
+        self.check_step(dt)
         return self.update(t, state, u, dt)
+
+    def check_step(self, dt: float) -> None:
+        """The block's own rule on its communication step ``dt`` (a ValueError that says why); none here.
+        :meth:`step_values` applies it at every step, and system validation before a run."""
 
     def step(self, t: float, state: State, inputs: Mapping[str, float], dt: float) -> tuple[State, dict]:
         """:meth:`step_values` by name: ``inputs`` and the returned outputs are dicts."""
@@ -131,16 +136,20 @@ class Sampler(Block):
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
         return dict(zip(self.outputs, state["held"].tolist()))
 
+    def check_step(self, dt: float) -> None:
+        """``dt`` must divide the sampling period (Ts / dt a whole number)."""
+        if self.period is not None:
+            ratio = self.period / dt
+            r = round(ratio)
+            if r < 1 or not math.isclose(ratio, r, rel_tol=self.DT_RTOL):
+                raise ValueError(f"step size dt = {dt!r} is invalid: it must divide the sampling period Ts = "
+                                 f"{self.period!r} s (Ts / dt a whole number)")
+
     def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         if self.period is None:
             new, values, note = self.sample(t, state, u, dt)
         else:
-            Ts = self.period
-            ratio = Ts / dt
-            r = round(ratio)
-            if r < 1 or not math.isclose(ratio, r, rel_tol=self.DT_RTOL):
-                raise ValueError(f"step size dt = {dt!r} is invalid: it must divide the sampling period Ts = {Ts!r} s "
-                                 f"(Ts / dt a whole number)")
+            r = round(self.period / dt)  # a whole number (check_step)
             if state["countdown"] > 0:  # between two samples: hold
                 return {**state, "countdown": np.array(float(state["countdown"]) - 1.0)}, state["held"].tolist(), None
             new, values, note = self.sample(t, state, u, dt)

@@ -209,6 +209,17 @@ class WheelController(Sampler):
         self._M = rows(self.M)
         self._lam = float(self.params.robot.lam)  # H_n = lambda I (9)
 
+    def _substeps(self, dt: float) -> int:
+        return max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
+
+    def check_step(self, dt: float) -> None:
+        """At most :data:`MAX_SUBSTEPS` observer sub-steps of at most ``max_substep`` (bounded time per call)."""
+        super().check_step(dt)
+        n = self._substeps(dt)
+        if n > MAX_SUBSTEPS:
+            raise ValueError(f"step {dt!r} s needs {n} observer sub-steps of at most max_substep = "
+                             f"{self.params.max_substep!r} s; at most {MAX_SUBSTEPS} per step: take a shorter step")
+
     def initial_sampler_state(self) -> State:
         state = {"e2": np.zeros(N_WHEELS)}
         state.update(self.law.initial_state())
@@ -223,10 +234,7 @@ class WheelController(Sampler):
         tau = [ma + self._lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
         values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
-        n = max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
-        if n > MAX_SUBSTEPS:
-            raise ValueError(f"step {dt!r} s needs {n} observer sub-steps of at most max_substep = "
-                             f"{self.params.max_substep!r} s; at most {MAX_SUBSTEPS} per step: take a shorter step")
+        n = self._substeps(dt)
         h = dt / n
         held = self.law.prepare(tau)
         for _ in range(n):

@@ -80,11 +80,14 @@ class Plant(Block):
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
         return dict(zip(self.outputs, self._outputs(t, state["z"].tolist(), state["tau_sat"].tolist())))
 
-    def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+    def check_step(self, dt: float) -> None:
+        """A sub-step within the method's stability interval for the fastest wheel mode of (29)."""
         if dt > self.max_substep * self.params.substeps:
             raise ValueError(f"step {dt!r} s in {self.params.substeps} sub-step(s) of {self.params.method} is beyond "
                              f"its stability limit {self.max_substep:.6g} s per sub-step for the wheel dynamics (29) "
                              f"(fastest mode {self.fastest_rate:.6g} 1/s): take a shorter step or more substeps")
+
+    def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         tau_sat = saturate(u, self.robot.tau_max)  # Eq. (30), held over the step
         drive = matvec4(self._M_inv, tau_sat)
         z = integrate(lambda s, z: self.derivative(s, z, drive), t, state["z"].tolist(), dt,

@@ -1,8 +1,8 @@
 """Divergence is a failure with a name: the bounds a run is held to while it runs.
 
 A run stops with status ``diverged`` (time, quantity, value) when any recorded signal becomes NaN or
-infinite (checked at every communication point), or, checked every :data:`CHECK_EVERY` communication
-points, when a follower's formation error (Eq. (14) from the leader's and the follower's poses) exceeds its
+infinite (checked at every communication point), or, checked at least every :data:`CHECK_PERIOD` seconds of
+simulated time (every communication point when the base step is longer), when a follower's formation error (Eq. (14) from the leader's and the follower's poses) exceeds its
 initial value by more than ``formation_error_rise``, or when a commanded torque stays above
 ``torque_factor`` x tau_max (the plant's torque limit) for ``torque_duration``.  The defaults are
 :class:`Bounds`'; a system file sets others in its ``[divergence]`` table.
@@ -22,11 +22,17 @@ from mwmr_blocks.params import RobotParams
 from .chains import followers, formation_offset
 from .status import Diverged
 
-__all__ = ["Bounds", "CHECK_EVERY", "Diverged", "Monitor"]
+__all__ = ["Bounds", "CHECK_PERIOD", "Diverged", "Monitor", "check_every"]
 
-#: Communication points between two checks of the formation and torque bounds (the non-finite check runs at
-#: every one): at h = 0.01 s, every 0.1 s.
-CHECK_EVERY = 10
+#: Simulated seconds between two checks of the formation and torque bounds at the most (the non-finite check runs
+#: at every communication point), as the README states.
+CHECK_PERIOD = 0.1
+
+
+def check_every(h: float) -> int:
+    """Communication points between two bound checks for base step ``h``: the most that span no more than
+    :data:`CHECK_PERIOD` (at least 1)."""
+    return max(1, int(math.floor(CHECK_PERIOD / h * (1.0 + 1e-9))))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,6 +58,7 @@ class Monitor:
 
     def __init__(self, system, columns: list[str], bounds: Bounds | None = None):
         self.bounds = bounds or Bounds()
+        self.every = check_every(system.step)
         self.columns = columns
         index = {c: i for i, c in enumerate(columns)}
         self.chains = [f for f in followers(system) if f["leader"] and f["plant"] and f["mpc"]
@@ -88,7 +95,7 @@ class Monitor:
     def check(self, k: int, t: float, values: np.ndarray) -> None:
         """Raise :class:`Diverged` if a bound is passed at communication point ``k`` (time ``t``)."""
         self.check_finite(t, values)
-        if k % CHECK_EVERY:
+        if k % self.every:
             return
         b = self.bounds
         if len(self.chains):

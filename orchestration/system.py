@@ -199,6 +199,7 @@ def _fail(system: System, entry: str, what: str) -> None:
 def validate(system: System) -> None:
     """Check names, parameters (name and type), steps, connections (existence, direction, units)."""
     from fmus import FMU_NAMES
+    from fmus.models import model as fmu_model
 
     if system.coupling not in COUPLINGS:
         _fail(system, "system.coupling", f"{system.coupling!r} is not one of {', '.join(COUPLINGS)}")
@@ -210,6 +211,10 @@ def validate(system: System) -> None:
         _fail(system, "system.step", f"{system.step!r} must be positive")
     if not system.stop_time > system.start_time:
         _fail(system, "system.stop_time", f"{system.stop_time!r} must be after start_time {system.start_time!r}")
+    if base_steps(system.stop_time - system.start_time, system.step) is None:
+        _fail(system, "system.stop_time", f"{system.stop_time!r} is not a whole number of base steps h = "
+                                          f"{system.step!r} after start_time {system.start_time!r} "
+                                          f"({(system.stop_time - system.start_time) / system.step:.6g} steps)")
     names = [c.name for c in system.components]
     if not names:
         _fail(system, "components", "no component")
@@ -246,6 +251,10 @@ def validate(system: System) -> None:
             _fail(system, f"{entry}.step", f"{step!r} must be a positive number")
         if base_steps(step, system.step) is None:
             _fail(system, f"{entry}.step", f"{step!r} is not a whole multiple of the base step {system.step!r}")
+        try:  # the model's own rules on its step (the MPC's sampling period, stability, bounded sub-steps)
+            fmu_model(c.fmu).check(c.parameters, step)
+        except ValueError as exc:
+            _fail(system, f"{entry}.step", f"{step!r} s: {exc}")
     if system.order is not None:
         if sorted(system.order) != sorted(names):
             _fail(system, "system.order", f"{system.order!r} must list every component once")

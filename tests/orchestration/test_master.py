@@ -242,3 +242,14 @@ def test_an_engine_that_fails_before_its_initial_values_keeps_the_rows_it_steppe
     assert r.status["status"] == "failed" and r.status["message"] == "gone" and r.status["steps_done"] == 2
     np.testing.assert_array_equal(r.data[:, 0], [0.0, 0.01, 0.02])
     assert np.isnan(r.data[0, 2]) and r.data[2, 1] == 0.02
+
+
+@pytest.mark.parametrize("h, every", [(0.01, 10), (0.02, 5), (0.05, 2), (0.03, 3), (0.1, 1), (0.2, 1)])
+def test_the_bounds_are_checked_at_least_every_tenth_of_a_second(h, every):
+    """The README's rate: at most 0.1 s of simulated time between two checks of the formation and torque bounds,
+    whatever the base step (it was every 10 communication points: 1 s at h = 0.1 s)."""
+    from orchestration.divergence import CHECK_PERIOD, check_every
+
+    assert check_every(h) == every
+    assert every * h <= CHECK_PERIOD * (1 + 1e-9) or every == 1
+    assert (every + 1) * h > CHECK_PERIOD * (1 + 1e-9)

@@ -74,6 +74,9 @@ def test_good_file_loads(tmp_path):
     (("offset_2 = 0.3", "offset_2 = \"far\""), "mpc1'.parameters.offset_2: 'far' must be a number"),
     (("offset_2 = 0.3", "offset_9 = 0.3"), "FormationMPC has no parameter 'offset_9'"),
     (("step = 0.1", "step = 0.015"), "is not a whole multiple of the base step"),
+    # the model's own step rules, before anything runs: the MPC's step must divide its sampling period
+    (("step = 0.1", "step = 0.03"), "mpc1'.step: 0.03 s: step size dt = 0.03 is invalid: it must divide the sampling"),
+    (("offset_2 = 0.3", "offset_2 = 0.3, Ts = 0.25"), "must divide the sampling period Ts = 0.25"),
     (("\"plant1.w4 -> ctrl1.w4\"", "\"plant1.w3 -> ctrl1.w3\""), "is already fed by"),
     (("\"plant1.w4 -> ctrl1.w4\"", "\"plant1.w4 ctrl1.w4\""), "is not of the form 'a.out -> b.in'"),
     (("name = \"ctrl1\"", "name = \"ctrl1\"\ncolour = \"red\""), "unknown key(s) colour"),
@@ -146,3 +149,27 @@ def test_the_model_table_is_what_the_fmus_declare(fmu_paths):
             assert typ == {"real": "Real", "integer": "Integer", "string": "String"}[v.kind], v.name
             if typ == "Real":
                 assert next(iter(sv)).get("unit") == v.unit, v.name
+
+
+@pytest.mark.parametrize("stop", [0.004, 2.0051, 0.015])
+def test_a_stop_time_that_is_no_whole_number_of_steps_is_refused(stop):
+    """Before anything runs (it used to be rounded: 0.004 s was a 0-step run reported ok)."""
+    from orchestration.scenarios import paper
+    from orchestration.system import validate
+
+    with pytest.raises(SystemError_, match=rf"system.stop_time: {stop!r} is not a whole number of base steps h = 0.01"):
+        validate(paper().with_overrides(stop_time=stop))
+    validate(paper().with_overrides(stop_time=2.01))
+
+
+def test_a_plant_step_beyond_its_stability_limit_is_refused_before_the_run():
+    import dataclasses
+
+    from orchestration.scenarios import paper
+    from orchestration.system import validate
+
+    system = paper()
+    slow = dataclasses.replace(system, components=[dataclasses.replace(c, step=30.0) if c.fmu == "MecanumPlant" else c
+                                                   for c in system.components])
+    with pytest.raises(SystemError_, match=r"plant1'.step: 30.0 s: step 30.0 s in 1 sub-step\(s\) of rk4 is beyond"):
+        validate(slow)
