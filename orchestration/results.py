@@ -90,6 +90,10 @@ class MetricsAccumulator:
         self.chains = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.e1_1" in self.index]
         self.parameters = parameters
         self.prev: np.ndarray | None = None
+        self.k0 = 0  # the row index (0: the initial row) of the first row an add() works on
+        # each MPC's steps per sample: a sample's outputs stand in r consecutive rows, exactly one of which has
+        # an index = 1 modulo r (for Gauss-Seidel, the first); counting those counts each sample once
+        self.sample_ratio = {f["mpc"]: system.ratio(system.component(f["mpc"])) for f in self.chains if f["mpc"]}
         self.acc = [self._empty(f) for f in self.chains]
 
     def _cols(self, inst: str, prefix: str, sep: str = "") -> list[int]:
@@ -116,6 +120,8 @@ class MetricsAccumulator:
             return
         rows = chunk if self.prev is None else np.vstack([self.prev[None, :], chunk])
         self.prev = rows[-1].copy()
+        k0, self.k0 = self.k0, self.k0 + len(rows) - 1
+        index = np.arange(k0 + 1, k0 + len(rows))  # the row indices of rows[1:]
         for f, a in zip(self.chains, self.acc):
             cols = a["cols"]
             a["c3_actual"] = max(a["c3_actual"], float(np.abs(rows[:, cols["w"]] @ CONSTRAINT3).max()))
@@ -141,7 +147,8 @@ class MetricsAccumulator:
                 if after.any():
                     a["err_max_after"] = max(a["err_max_after"], float(e[after].max()))
                 a["c3_desired"] = max(a["c3_desired"], float(np.abs(c[:, cols["w_d"]] @ CONSTRAINT3).max()))
-                a["qp_failed"] += int(np.sum(c[:, cols["qp"]] == 2))
+                at_sample = index % self.sample_ratio[f["mpc"]] == 1 % self.sample_ratio[f["mpc"]]
+                a["qp_failed"] += int(np.sum(c[at_sample, cols["qp"]] == 2))  # MPC samples, not rows
 
     def result(self, complete: bool) -> dict:
         """The metrics of every follower (the dict ``metrics.json`` holds)."""

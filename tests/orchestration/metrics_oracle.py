@@ -47,7 +47,10 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
             not_available["formation_error_max_after_20s_m"] = (
                 f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(t[-1]):g} s")
         out["constraint3_desired_max"] = float(np.abs(w_d @ np.array([1.0, 1.0, -1.0, -1.0])).max())
-        status = sampled(result, f"{mpc}.qp_status")[:-1]
+        # one status per MPC sample: the value computed at each sample instant t0 + j Ts (the sampled series is
+        # indexed by the step it was computed at; the MPC samples at every r-th step)
+        r = result.system.ratio(result.system.component(mpc))
+        status = sampled(result, f"{mpc}.qp_status")[:-1][::r]
         out["qp_failed_samples"] = int(np.sum(status == 2))
     w = wheel_matrix(result, plant, "w")
     out["constraint3_actual_max"] = float(np.abs(w @ np.array([1.0, 1.0, -1.0, -1.0])).max())

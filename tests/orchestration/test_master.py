@@ -253,3 +253,15 @@ def test_the_bounds_are_checked_at_least_every_tenth_of_a_second(h, every):
     assert check_every(h) == every
     assert every * h <= CHECK_PERIOD * (1 + 1e-9) or every == 1
     assert (every + 1) * h > CHECK_PERIOD * (1 + 1e-9)
+
+
+def test_qp_failed_samples_counts_mpc_samples_not_rows():
+    """An MPC whose QP is infeasible at every sample (a state bound no input can meet): 10 s at h = 0.01 s with
+    Ts = 0.1 s is exactly 100 failed samples (it counted 1000 rows)."""
+    from orchestration.scenarios import paper
+
+    system = paper().with_overrides(stop_time=10.0, parameters_by_fmu={"FormationMPC": {"x_min_2": 5.0}})
+    r = run(system, engine="direct", progress=False)
+    assert r.ok, r.status
+    assert np.all(r["mpc1.qp_status"][1:] == 2)
+    assert r.metrics["followers"][0]["qp_failed_samples"] == 100
