@@ -173,6 +173,9 @@ def _export_ssp(args) -> int:
     except ValueError as exc:
         print(f"mwmr export-ssp: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the archive could not be written (a full disk, say): the old one, if any, is intact
+        print(f"mwmr export-ssp: {args.out} not written: {exc.strerror or exc}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -1,10 +1,11 @@
 """A run owns its output folder: checked before anything runs, locked for the run's duration.
 
 :func:`claim` checks that the folder is (or can be made) a writable folder, takes its lock
-(``.mwmr-run.lock``, created exclusively, holding the pid), and removes the previous run's files, so that a
-folder never mixes two runs' files.  A second run into a folder in use fails at once with
-:class:`FolderInUse`, which names the other run's pid; a lock left by a process that no longer exists is taken
-over.
+(``.mwmr-run.lock``: an exclusive ``flock`` on that file, which the kernel releases when the process ends, so a
+lock is never stale and two claims can never both hold it; the file holds the holder's pid), and removes the
+previous run's files, so that a folder never mixes two runs' files.  A second run into a folder in use fails at
+once with :class:`FolderInUse`, which names the other run's pid; the lock file of a run that was killed is taken
+over, and the claim says so on stderr.
 """
 
 from __future__ import annotations
@@ -24,7 +25,9 @@ class OutputFolderError(ValueError):
 class FolderInUse(OutputFolderError):
     def __init__(self, folder: Path, pid: int):
         self.pid = pid
-        super().__init__(f"{folder} is in use by another mwmr run (pid {pid}); wait for it or choose another --out")
+        who = f"pid {pid}" if pid else "a process that has not yet written its pid"
+        super().__init__(f"{folder} is in use by another mwmr run ({who}, which holds its lock); wait for it to end "
+                         f"or choose another --out")
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -52,14 +55,49 @@ def check(folder: Path) -> Path:
     return folder
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # it exists, owned by someone else
-        return True
-    return True
+def _take_lock(folder: Path, lock: Path) -> int:
+    """An fd holding an exclusive flock on ``lock`` (the file at that path now, not one unlinked meanwhile), with
+    this process's pid written in it; FolderInUse naming the holder's pid, or OutputFolderError."""
+    import fcntl
+    import stat
+    import sys
+
+    for _ in range(8):  # retried only when the file was replaced between open and flock
+        try:
+            st = os.lstat(lock)
+            if not stat.S_ISREG(st.st_mode):
+                raise OutputFolderError(f"--out {folder}: its lock {lock} exists and is not a file; remove it")
+        except FileNotFoundError:
+            pass
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
+        except OSError as exc:
+            if exc.errno in (errno.EACCES, errno.EROFS, errno.EPERM):
+                raise OutputFolderError(f"--out {folder} is not writable: {exc.strerror}") from None
+            raise OutputFolderError(f"--out {folder}: its lock {lock} cannot be opened: {exc.strerror}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = os.read(fd, 64).decode("ascii", "replace").strip()
+            os.close(fd)
+            pid = int(text) if text.isdigit() else 0
+            raise FolderInUse(folder, pid) from None
+        try:
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if not same:  # the holder removed it between our open and our flock: try the new one
+            os.close(fd)
+            continue
+        old = os.read(fd, 64).decode("ascii", "replace").strip()
+        if old.isdigit() and int(old) != os.getpid():
+            print(f"mwmr: {folder}: took over the lock of run {old}, which no longer runs (it was killed)",
+                  file=sys.stderr)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        os.fsync(fd)
+        return fd
+    raise FolderInUse(folder, 0)  # pragma: no cover - the lock file kept being replaced
 
 
 @contextlib.contextmanager
@@ -69,30 +107,11 @@ def claim(folder: Path | str):
 
     folder = check(Path(folder))
     lock = folder / LOCK_NAME
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            break
-        except FileExistsError:
-            try:
-                pid = int(lock.read_text().strip() or 0)
-            except (OSError, ValueError):
-                pid = 0
-            if pid and pid != os.getpid() and _alive(pid):
-                raise FolderInUse(folder, pid) from None
-            with contextlib.suppress(FileNotFoundError):
-                lock.unlink()  # stale: its process is gone
-        except OSError as exc:
-            if exc.errno in (errno.EACCES, errno.EROFS, errno.EPERM):
-                raise OutputFolderError(f"--out {folder} is not writable: {exc.strerror}") from None
-            raise
-    else:  # pragma: no cover - another process took the lock between our two attempts
-        raise FolderInUse(folder, int(lock.read_text().strip() or 0))
+    fd = _take_lock(folder, lock)
     try:
-        os.write(fd, f"{os.getpid()}\n".encode())
-        os.close(fd)
         clear_run(folder)
         yield folder
     finally:
         with contextlib.suppress(FileNotFoundError):
-            lock.unlink()
+            lock.unlink()  # (while still locked: a claim that opened it meanwhile sees another inode and retries)
+        os.close(fd)

@@ -10,6 +10,8 @@ only: libcosim rejects system-level connectors); the SI units; and the ``Default
 
 from __future__ import annotations
 
+import contextlib
+import os
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
@@ -110,8 +112,20 @@ def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None 
     out = Path(out_file)
     out.parent.mkdir(parents=True, exist_ok=True)
     paths = ensure_built(fmu_dir)
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", system_structure(system))
-        for fmu in sorted({c.fmu for c in system.components}):
-            z.write(paths[fmu], f"resources/{fmu}.fmu")
+    # written under a temporary name beside it, flushed and renamed into place: a full disk or a kill during the
+    # write leaves the archive that was there (or none), never a truncated one
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
+                z.writestr("SystemStructure.ssd", system_structure(system))
+                for fmu in sorted({c.fmu for c in system.components}):
+                    z.write(paths[fmu], f"resources/{fmu}.fmu")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
     return out

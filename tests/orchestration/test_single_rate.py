@@ -81,3 +81,25 @@ def test_cli_single_rate_export_runs_in_simulate_ssp(tmp_path, fmu_paths):
     assert ours.ok
     for name in (c for c in ours.columns if not c.endswith(EXCLUDED)):
         np.testing.assert_allclose(res[name], ours[name][1:], rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_export_ssp_never_leaves_a_truncated_archive(tmp_path, fmu_paths, monkeypatch):
+    """A write that fails half-way (a full disk) keeps the archive that was there, whole, and no temporary file."""
+    import zipfile
+
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    out = tmp_path / "paper.ssp"
+    export_ssp(paper(), out, fmu_dir)
+    before = out.read_bytes()
+    real_write = zipfile.ZipFile.write
+
+    def full_disk(self, filename, arcname=None, *args, **kwargs):
+        if str(arcname).endswith("WheelController.fmu"):
+            raise OSError(28, "No space left on device")
+        return real_write(self, filename, arcname, *args, **kwargs)
+
+    monkeypatch.setattr(zipfile.ZipFile, "write", full_disk)
+    with pytest.raises(OSError, match="No space left"):
+        export_ssp(paper().with_overrides(stop_time=5.0), out, fmu_dir)
+    assert out.read_bytes() == before and zipfile.ZipFile(out).testzip() is None
+    assert [p.name for p in tmp_path.iterdir()] == ["paper.ssp"]

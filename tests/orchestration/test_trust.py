@@ -47,7 +47,7 @@ def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
         second = subprocess.run([*MWMR, "run", "paper", "--stop-time", "1", "--out", str(out), "--fmu-dir",
                                  _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True, timeout=120)
         assert second.returncode == 2
-        assert f"in use by another mwmr run (pid {first.pid})" in second.stderr
+        assert f"in use by another mwmr run (pid {first.pid}, which holds its lock)" in second.stderr
     finally:
         first_out, first_err = first.communicate(timeout=300)
     assert first.returncode == 0, first_err

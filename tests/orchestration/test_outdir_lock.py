@@ -1,0 +1,66 @@
+"""The run lock (orchestration.outdir.claim): one holder at a time whatever the timing, a killed run's lock taken
+over and said so, a lock path that is no file refused without hanging."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from orchestration import outdir
+
+#: Simultaneous claims per trial, and trials.
+CLAIMS, TRIALS = 8, 5
+#: Seconds each successful claim holds the folder (longer than it takes the others to try).
+HOLD_S = 0.5
+
+
+def _claim(folder: str, barrier, results) -> None:
+    barrier.wait()
+    try:
+        with outdir.claim(folder):
+            results.put(("held", os.getpid()))
+            time.sleep(HOLD_S)
+    except outdir.FolderInUse as exc:
+        results.put(("in use", exc.pid))
+
+
+def test_simultaneous_claims_hold_the_folder_once(tmp_path):
+    ctx = mp.get_context("fork")
+    for trial in range(TRIALS):
+        folder = tmp_path / f"run{trial}"
+        barrier, results = ctx.Barrier(CLAIMS), ctx.Queue()
+        procs = [ctx.Process(target=_claim, args=(str(folder), barrier, results)) for _ in range(CLAIMS)]
+        for p in procs:
+            p.start()
+        for p in procs:
+            p.join(timeout=60)
+        got = [results.get(timeout=10) for _ in procs]
+        held = [pid for kind, pid in got if kind == "held"]
+        assert len(held) == 1, got
+        assert all(pid == held[0] for kind, pid in got if kind == "in use" and pid), got
+        assert not (folder / outdir.LOCK_NAME).exists()
+
+
+def test_the_lock_of_a_killed_run_is_taken_over_and_said_so(tmp_path, capsys):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    (tmp_path / outdir.LOCK_NAME).write_text(f"{dead.pid}\n")  # what a SIGKILLed run leaves (unlocked)
+    with outdir.claim(tmp_path):
+        assert (tmp_path / outdir.LOCK_NAME).read_text().strip() == str(os.getpid())
+    assert f"took over the lock of run {dead.pid}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["folder", "fifo"])
+def test_a_lock_path_that_is_no_file_is_refused_at_once(tmp_path, kind):
+    lock = tmp_path / outdir.LOCK_NAME
+    lock.mkdir() if kind == "folder" else os.mkfifo(lock)
+    start = time.monotonic()
+    with pytest.raises(outdir.OutputFolderError, match="is not a file"):
+        with outdir.claim(tmp_path):
+            pass
+    assert time.monotonic() - start < 5
