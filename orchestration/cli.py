@@ -74,6 +74,8 @@ def _run(args) -> int:
         print(line)
     files = [n + "/" if n == "figures" else n for n in RUN_FILES if n != "figures" or not args.no_figures]
     print(f"wrote {out} ({', '.join(files)})")
+    for note in result.notes:  # what happened to the files on the way (also in run.json "notes")
+        print(f"mwmr run: note: {note}", file=sys.stderr)
     if s["status"] == "interrupted":
         print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
         return interrupt.exit_code(signal.Signals[s["signal"]])

@@ -7,10 +7,16 @@ CSV writer, and every ``keep_every``-th row to the in-memory copy.  The CSV writ
 (``python -m orchestration.csvwriter``) that formats the rows while the simulation goes on, so that writing
 costs the simulation little wall time on a machine with a second core; it writes to a temporary name that
 :meth:`Record.close` renames into place, complete or, after a failure, with the rows recorded so far.
+
+If the writer process fails during the run (killed, out of memory), the run loses no row: the record keeps the
+last :data:`RESEND_ROWS` rows it sent, cuts the writer's file after its last complete line, writes the rows the
+writer had not written itself, and from then on writes every row in-process (:attr:`Record.notes` says so, and
+``run.json`` with it).  Only a failure of the file itself (a full disk) ends the run ``failed``.
 """
 
 from __future__ import annotations
 
+import collections
 import os
 import subprocess
 import sys
@@ -18,8 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .csvwriter import format_rows
+
 #: Rows per chunk handed on at once.
 CHUNK = 1024
+#: Rows sent to the writer that the record keeps, to write them itself if the writer fails: more than the writer
+#: can hold unwritten (its batch, the pipe and its file buffer are each below a chunk).
+RESEND_ROWS = 4 * CHUNK
 
 
 class WriterError(RuntimeError):
@@ -35,7 +46,8 @@ class CSVWriter:
         self.width = len(header)
         self.proc = subprocess.Popen([sys.executable, "-m", "orchestration.csvwriter", str(self.tmp),
                                       str(self.width)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        self.proc.stdin.write((",".join(header) + "\n").encode())
+        self.header_line = ",".join(header) + "\n"
+        self.proc.stdin.write(self.header_line.encode())
 
     def write(self, rows: np.ndarray) -> None:
         try:
@@ -88,6 +100,17 @@ class Record:
         #: True once results.csv is complete in place (:meth:`close` renamed it)
         self.committed = False
         self._error: WriterError | None = None  # the writer's failure, raised by close()
+        self._sent: collections.deque = collections.deque()  # the last rows sent to the writer (chunks)
+        self._sent_rows = 0  # rows sent to the writer in all
+        self._sent_kept = 0  # rows of them still kept in _sent
+        self._inproc = None  # the file the record writes itself after the writer failed
+        #: what happened to results.csv on the way (for run.json), e.g. the writer's failure and the take-over
+        self.notes: list[str] = []
+
+    @property
+    def _writing(self) -> bool:
+        """Rows still go to results.csv (the writer process, or the record itself after taking over)."""
+        return self.writer is not None or self._inproc is not None
 
     @property
     def rows(self) -> int:
@@ -109,7 +132,7 @@ class Record:
         if self.accumulator is not None:
             self.accumulator.add(chunk)
         first = self._k - self._n  # index of the chunk's first communication point
-        if self.writer is not None:
+        if self._writing:
             picked = chunk[(-first) % self.every::self.every]
             if len(picked):
                 self._write(picked)
@@ -126,7 +149,7 @@ class Record:
         self._flush()
         if self._last is not None:
             last_k = self._k - 1
-            if self.writer is not None and last_k % self.every:
+            if self._writing and last_k % self.every:
                 self._write(self._last[None, :])
             if last_k % self.keep_every:
                 self._kept.append(self._last[None, :])
@@ -136,20 +159,91 @@ class Record:
             try:
                 writer.close()
             except WriterError as exc:
-                writer.abandon()
-                self._error = exc
+                self.writer = writer
+                self._take_over(exc)
+                self.writer = None
             else:
                 self.committed = True
+        if self._inproc is not None:
+            fh, path, tmp = self._inproc
+            self._inproc = None
+            try:
+                fh.flush()
+                os.fsync(fh.fileno())
+                fh.close()
+                os.replace(tmp, path)
+                self.committed = True
+            except OSError as exc:
+                tmp.unlink(missing_ok=True)
+                self._error = WriterError(f"{path} could not be written: {exc.strerror or exc}")
         if self._error is not None:
             raise self._error
 
     def _write(self, rows: np.ndarray) -> None:
-        """Rows to the CSV writer; if it failed, drop it (the run goes on in memory) and keep its error."""
+        """Rows to the CSV writer, or to the file the record writes itself after the writer failed."""
+        if self._inproc is not None:
+            try:
+                self._inproc[0].write(format_rows(rows))
+            except OSError as exc:
+                fh, path, tmp = self._inproc
+                self._inproc = None
+                fh.close()
+                tmp.unlink(missing_ok=True)
+                self._error = WriterError(f"{path} could not be written: {exc.strerror or exc}")
+            return
+        if self.writer is None:
+            return
         try:
             self.writer.write(rows)
         except WriterError as exc:
-            self.writer.abandon()
-            self.writer, self._error = None, exc
+            self._take_over(exc, rows)
+            return
+        self._sent.append(rows.copy())
+        self._sent_rows += len(rows)
+        self._sent_kept += len(rows)
+        while len(self._sent) > 1 and self._sent_kept - len(self._sent[0]) >= RESEND_ROWS:
+            self._sent_kept -= len(self._sent.popleft())
+
+    def _take_over(self, exc: WriterError, pending: np.ndarray | None = None) -> None:
+        """The writer failed: keep the complete lines it wrote, write the rows it had not (kept since they were
+        sent) and ``pending``, then write every later row in-process; if the rows it lost are no longer kept,
+        drop the file and keep the error (the run goes on in memory and ends ``failed``)."""
+        writer, self.writer = self.writer, None
+        try:
+            writer.proc.kill()
+        except OSError:
+            pass
+        writer.proc.wait()
+        first_kept = self._sent_rows - self._sent_kept  # index of the first row still kept
+        try:
+            try:
+                data = writer.tmp.read_bytes()
+            except FileNotFoundError:  # it died before it made the file
+                data = b""
+            end = data.rfind(b"\n") + 1
+            if end == 0:  # not even the header: start the file again
+                writer.tmp.write_text(writer.header_line, newline="")
+                end = len(writer.header_line.encode())
+            done = data[:end].count(b"\n") - 1 if data[:end] else 0  # complete rows after the header
+            if done < first_kept:
+                raise WriterError(f"{exc}; {self._sent_rows - done} rows it had not written are no longer kept")
+            if data:
+                with open(writer.tmp, "rb+") as cut:
+                    cut.truncate(end)
+            fh = open(writer.tmp, "a", newline="")
+            rows = np.concatenate(list(self._sent)) if self._sent else np.empty((0, 1 + len(self.columns)))
+            fh.write(format_rows(rows[done - first_kept:]))
+            if pending is not None:
+                fh.write(format_rows(pending))
+        except (OSError, WriterError) as err:
+            writer.tmp.unlink(missing_ok=True)
+            self._error = err if isinstance(err, WriterError) else WriterError(f"{exc}; {err}")
+            return
+        self._sent.clear()
+        self._sent_kept = 0
+        self._inproc = (fh, writer.path, writer.tmp)
+        self.notes.append(f"the results.csv writer process failed after writing {done} rows ({exc}); the run wrote "
+                          f"the other rows itself: results.csv holds every recorded row")
 
     @property
     def data(self) -> np.ndarray:

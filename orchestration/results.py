@@ -49,6 +49,8 @@ class RunResult:
     csv_path: Path | None = None
     #: wall time of the stepping loop alone, s (``wall_time`` less loading, initialisation and closing)
     loop_time: float = float("nan")
+    #: what the run had to say about its files beside its status (run.json ``notes``), e.g. a writer take-over
+    notes: list = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -351,6 +353,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
         "versions": versions(),
         "wall_time_s": result.wall_time,
         "status": result.status,
+        "notes": list(getattr(result, "notes", [])),
         "files": files,
         **(extra or {}),
     }

@@ -148,29 +148,43 @@ def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fm
     assert len(rows) == 2 + info["status"]["steps_done"]
 
 
-def test_a_failed_csv_writer_loses_no_row_and_says_so(tmp_path, monkeypatch):
-    """The results.csv writer process dies during a run: the run goes on in memory, ends `failed` naming
-    results.csv, leaves no temporary file, and write_run writes results.csv from the rows kept in memory."""
-    import numpy as np
-
+@pytest.mark.parametrize("kill_at", [1, 2, 3])
+def test_a_failed_csv_writer_loses_no_row_and_says_so(tmp_path, monkeypatch, kill_at):
+    """The results.csv writer process dies during a run (at its first, second or third chunk): the run writes the
+    rows it had not written itself and goes on; results.csv holds every recorded row (equal, byte for byte, to a
+    run whose writer lived) although the run kept only every 10th row in memory; run.json says what happened."""
     from orchestration import record as R
     from orchestration.master import run
     from orchestration.results import write_run
     from orchestration.scenarios import paper
 
-    original = R.CSVWriter.write
+    system = paper().with_overrides(stop_time=25.0)  # 2,500 rows: three chunks
+    ref_dir = tmp_path / "ref"
+    ref_dir.mkdir()
+    ref = run(system, engine="direct", progress=False, csv_path=ref_dir / "results.csv", keep_every=10)
+    assert ref.ok
+    original, calls = R.CSVWriter.write, {"n": 0}
 
     def dying(self, rows):
-        self.proc.kill()
-        self.proc.wait()
+        calls["n"] += 1
+        if calls["n"] == kill_at:
+            self.proc.kill()
+            self.proc.wait()
         return original(self, rows)
 
     monkeypatch.setattr(R.CSVWriter, "write", dying)
     out = tmp_path / "o"
     out.mkdir()
-    r = run(paper().with_overrides(stop_time=15.0), engine="direct", progress=False, csv_path=out / "results.csv")
-    assert r.status["status"] == "failed" and r.status["component"] == "results.csv", r.status
-    assert r.csv_path is None and len(r.data) == 1501 and list(out.iterdir()) == []
+    r = run(system, engine="direct", progress=False, csv_path=out / "results.csv", keep_every=10)
+    assert r.ok, r.status
+    assert calls["n"] >= kill_at
+    assert len(r.data) == 251 and r.csv_path == out / "results.csv"  # memory: every 10th row; the file: all
+    got, want = ((d / "results.csv").read_text().splitlines() for d in (out, ref_dir))
+    assert len(got) == len(want) == 1 + 2501 and got[0] == want[0]
+    wall = want[0].split(",").index("mpc1.qp_solve_time")  # a wall-clock measurement: differs run to run
+    strip = lambda line: [v for i, v in enumerate(line.split(",")) if i != wall]  # noqa: E731
+    assert all(strip(g) == strip(w) for g, w in zip(got[1:], want[1:]))  # every other value, as text
     write_run(r, out, figures=False)
-    rows = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1)
-    np.testing.assert_array_equal(rows[:, 0], r.data[:, 0])
+    notes = json.loads((out / "run.json").read_text())["notes"]
+    assert len(notes) == 1 and "writer process failed" in notes[0] and "every recorded row" in notes[0]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "results.csv", "run.json"]
