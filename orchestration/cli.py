@@ -62,8 +62,14 @@ def _run(args) -> int:
         with outdir.claim(out), interrupt.stop_on_signals():
             result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args),
                          csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
-            metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
-                                figures=not args.no_figures)
+            try:
+                metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
+                                    figures=not args.no_figures)
+            except OSError as exc:  # a full disk, say: what could be written stays
+                print(f"mwmr run: failed: the run's files in {out} could not all be written: "
+                      f"{exc.strerror or exc}{f' ({exc.filename})' if exc.filename else ''}; status of the run: "
+                      f"{result.status['status']}", file=sys.stderr)
+                return 1
     except ValueError as exc:  # input errors: system, parameters, output folder (in use too), FMU archives, size
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2

@@ -174,10 +174,24 @@ class Record:
                 os.replace(tmp, path)
                 self.committed = True
             except OSError as exc:
-                tmp.unlink(missing_ok=True)
-                self._error = WriterError(f"{path} could not be written: {exc.strerror or exc}")
+                self._salvage(path, tmp, exc.strerror or str(exc))
         if self._error is not None:
             raise self._error
+
+    def _salvage(self, path: Path, tmp: Path, why: str) -> None:
+        """A write failed (a full disk): keep the complete rows written so far as ``path`` (a rename needs no
+        space), so that the partial result stays readable, and keep the error for :meth:`close`."""
+        rows = 0
+        try:
+            data = tmp.read_bytes()
+            end = data.rfind(b"\n") + 1
+            with open(tmp, "rb+") as cut:
+                cut.truncate(end)
+            rows = max(data[:end].count(b"\n") - 1, 0)
+            os.replace(tmp, path)
+        except OSError:
+            tmp.unlink(missing_ok=True)
+        self._error = WriterError(f"{path} could not be written after {rows} rows: {why}")
 
     def _write(self, rows: np.ndarray) -> None:
         """Rows to the CSV writer, or to the file the record writes itself after the writer failed."""
@@ -187,9 +201,11 @@ class Record:
             except OSError as exc:
                 fh, path, tmp = self._inproc
                 self._inproc = None
-                fh.close()
-                tmp.unlink(missing_ok=True)
-                self._error = WriterError(f"{path} could not be written: {exc.strerror or exc}")
+                try:
+                    fh.close()
+                except OSError:
+                    pass
+                self._salvage(path, tmp, exc.strerror or str(exc))
             return
         if self.writer is None:
             return
@@ -235,9 +251,12 @@ class Record:
             fh.write(format_rows(rows[done - first_kept:]))
             if pending is not None:
                 fh.write(format_rows(pending))
-        except (OSError, WriterError) as err:
+        except WriterError as err:  # rows lost: the file would have a gap
             writer.tmp.unlink(missing_ok=True)
-            self._error = err if isinstance(err, WriterError) else WriterError(f"{exc}; {err}")
+            self._error = err
+            return
+        except OSError as err:  # the file itself cannot be written (a full disk): keep what it holds
+            self._salvage(writer.path, writer.tmp, f"{exc}; {err.strerror or err}")
             return
         self._sent.clear()
         self._sent_kept = 0

@@ -9,6 +9,7 @@ simulation of the paper sums; see :mod:`mwmr_blocks.metrics`).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -280,9 +281,18 @@ def write_csv(result, path: Path) -> None:
 RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 
 
+#: The temporary names under which a run writes its files (``.results.csv.<pid>.tmp`` ...): a killed run leaves them.
+TEMPORARY = tuple(f".{n}.*.tmp" for n in ("results.csv", "run.json", "metrics.json"))
+
+
 def clear_run(out: Path, names=RUN_FILES) -> None:
     """Remove the previous run's files from ``out`` (``run.json`` first: a folder whose run.json is missing
-    holds no complete run), so that a folder never mixes two runs' files."""
+    holds no complete run) and the temporary files of a run that was killed, so that a folder never mixes two
+    runs' files."""
+    for pattern in TEMPORARY:
+        for tmp in out.glob(pattern):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
     for name in sorted(names, key=lambda n: n != "run.json"):  # run.json first
         path = out / name
         if path.is_dir() and not path.is_symlink():

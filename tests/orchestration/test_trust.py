@@ -188,3 +188,79 @@ def test_a_failed_csv_writer_loses_no_row_and_says_so(tmp_path, monkeypatch, kil
     notes = json.loads((out / "run.json").read_text())["notes"]
     assert len(notes) == 1 and "writer process failed" in notes[0] and "every recorded row" in notes[0]
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "results.csv", "run.json"]
+
+
+def test_a_full_disk_ends_the_run_failed_and_keeps_the_rows_written(tmp_path, monkeypatch):
+    """The writer process dies and then the file cannot be written any more (ENOSPC, faked): the run ends
+    `failed` naming results.csv, the reason and how many rows it kept; results.csv holds those rows, whole and
+    readable; no temporary file is left."""
+    import errno
+
+    import numpy as np
+
+    from orchestration import record as R
+    from orchestration.master import run
+    from orchestration.scenarios import paper
+
+    original, calls = R.CSVWriter.write, {"n": 0, "fmt": 0}
+
+    def dying(self, rows):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            self.proc.kill()
+            self.proc.wait()
+        return original(self, rows)
+
+    real_format = R.format_rows
+
+    def full(rows):
+        calls["fmt"] += 1
+        if calls["fmt"] == 3:  # the take-over's own rows are written, then the disk is full
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_format(rows)
+
+    monkeypatch.setattr(R.CSVWriter, "write", dying)
+    monkeypatch.setattr(R, "format_rows", full)
+    out = tmp_path / "o"
+    out.mkdir()
+    r = run(paper().with_overrides(stop_time=40.0), engine="direct", progress=False, csv_path=out / "results.csv")
+    assert r.status["status"] == "failed" and r.status["component"] == "results.csv", r.status
+    assert "No space left on device" in r.status["message"] and "rows" in r.status["message"]
+    rows = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert len(rows) >= 1024 and np.all(np.diff(rows[:, 0]) > 0)
+    np.testing.assert_array_equal(rows[:, 0], r.data[: len(rows), 0])
+    assert f"after {len(rows)} rows" in r.status["message"]
+    assert [p.name for p in out.iterdir()] == ["results.csv"]
+
+
+def test_the_cli_says_in_one_line_when_the_run_files_cannot_be_written(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from orchestration import cli, results
+
+    real = results.atomic_write_text
+
+    def full(path, text):
+        if path.name == "run.json":
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return real(path, text)
+
+    monkeypatch.setattr(results, "atomic_write_text", full)
+    out = tmp_path / "o"
+    code = cli.main(["run", "paper", "--engine", "direct", "--stop-time", "1", "--out", str(out), "--no-figures",
+                     "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1 and "Traceback" not in err
+    assert "could not all be written: No space left on device" in err and "run.json" in err
+    assert (out / "results.csv").exists() and (out / "metrics.json").exists() and not list(out.glob(".*.tmp"))
+
+
+def test_a_later_run_removes_the_temporary_files_of_a_killed_one(tmp_path):
+    from orchestration import outdir
+
+    for name in (".results.csv.4242.tmp", ".run.json.4242.tmp", ".metrics.json.77.tmp"):
+        (tmp_path / name).write_text("left by a killed run")
+    (tmp_path / "notes.txt").write_text("the user's")
+    with outdir.claim(tmp_path):
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
