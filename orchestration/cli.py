@@ -135,9 +135,11 @@ def _compare(args) -> int:
     from . import interrupt, outdir
     from .compare import compare
 
+    from .compare import COMPARE_FILES, COMPARE_MANIFEST
+
     out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
-        with outdir.claim(out), interrupt.stop_on_signals():
+        with outdir.claim(out, COMPARE_FILES, COMPARE_MANIFEST), interrupt.stop_on_signals():
             summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir,
                               stop_time=args.stop_time, qp=args.qp, coupling=args.coupling,
                               figures=not args.no_figures, variant=not args.no_variant, progress=_progress(args))

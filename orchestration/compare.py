@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 from pathlib import Path
 
@@ -79,6 +80,12 @@ def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progres
 
 #: The variant of the first-sample rule shown beside the adopted one (PAPER.md section 3).
 FIRST_SAMPLE_VARIANT = "zero"
+
+
+#: The manifest of a comparison's folder, and every name a comparison writes there (its run folders included).
+COMPARE_MANIFEST = "compare.json"
+COMPARE_FILES = ("table3.csv", "table2.csv", "report.md", f"table3_wd_dot_first_{FIRST_SAMPLE_VARIANT}.csv", "figures",
+                 *CONTROLLERS, f"wd_dot_first-{FIRST_SAMPLE_VARIANT}")
 
 
 def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: Path | str | None = None,
@@ -178,6 +185,10 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
         report += [""]
     atomic_write_text(out / "report.md", "\n".join(report))
     files = ["table3.csv", "table2.csv", "report.md"] + (["figures/"] if figures and runs else [])
+    # the comparison's own files, for the next one into the folder (it removes only what is recorded here)
+    written = [n for n in COMPARE_FILES if (out / n).exists()]
+    atomic_write_text(out / COMPARE_MANIFEST, json.dumps({"files": [n + "/" if (out / n).is_dir() else n
+                                                                    for n in written]}, indent=1))
     summary = [report[0], report[2], ""] + _md_table("Table 3", t3, paper3, CONTROLLERS, TABLE3_METRICS)[2:]
     summary += [f"{c}: {s}" for c, s in statuses.items()]
     summary += [f"wrote {out} ({', '.join(files)}; one folder per run)"]

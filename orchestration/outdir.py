@@ -105,16 +105,32 @@ def _take_lock(folder: Path, lock: Path) -> int:
     raise FolderInUse(folder, 0)  # pragma: no cover - the lock file kept being replaced
 
 
-@contextlib.contextmanager
-def claim(folder: Path | str):
-    """Check ``folder``, hold its lock while the block runs (FolderInUse if another live run holds it)."""
-    from .results import clear_run
+class ForeignFiles(OutputFolderError):
+    """The folder holds files under the names a run writes that no earlier mwmr run recorded as its own."""
 
+    def __init__(self, folder: Path, names: list[str], manifest: str):
+        self.names = names
+        shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+        super().__init__(f"--out {folder} holds {shown}, which no earlier mwmr run wrote (its {manifest} does not list "
+                         f"them): a run would replace them; move them away or choose another --out")
+
+
+@contextlib.contextmanager
+def claim(folder: Path | str, owned=None, manifest: str = "run.json"):
+    """Check ``folder``, hold its lock while the block runs (FolderInUse if another live run holds it), and
+    remove what the previous run there recorded as its own (``manifest``'s ``files``); ForeignFiles if entries
+    under the names it writes (``owned``, default a run's) are not recorded so."""
+    from .results import RUN_FILES, clear_run, foreign_files
+
+    owned = RUN_FILES if owned is None else tuple(owned)
     folder = check(Path(folder))
     lock = folder / LOCK_NAME
     fd = _take_lock(folder, lock)
     try:
-        clear_run(folder)
+        foreign = foreign_files(folder, owned, manifest)
+        if foreign:
+            raise ForeignFiles(folder, foreign, manifest)
+        clear_run(folder, (manifest, *owned))
         yield folder
     finally:
         with contextlib.suppress(FileNotFoundError):

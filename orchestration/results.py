@@ -285,6 +285,44 @@ RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 TEMPORARY = tuple(f".{n}.*.tmp" for n in ("results.csv", "run.json", "metrics.json"))
 
 
+def _recorded_files(manifest: Path) -> list[str] | None:
+    """The files an earlier mwmr run or comparison recorded as its own in ``manifest`` (its ``files`` list), or
+    None when there is no such manifest (missing, unreadable, or not one written by mwmr)."""
+    try:
+        info = json.loads(manifest.read_text())
+    except (OSError, ValueError):
+        return None
+    files = info.get("files") if isinstance(info, dict) else None
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        return None
+    return files
+
+
+def foreign_files(out: Path, owned=RUN_FILES, manifest: str = "run.json") -> list[str]:
+    """The entries of ``out`` under the names a run (or a comparison) writes that no earlier one recorded as its
+    own: a folder holding them is refused, so that a run never removes a user's files."""
+    present = [n for n in (manifest, *owned) if (out / n).exists() or (out / n).is_symlink()]
+    if not present:
+        return []
+    recorded = _recorded_files(out / manifest)
+    if recorded is None:
+        return [n + ("/" if (out / n).is_dir() else "") for n in present]
+    whole = {f.rstrip("/") for f in recorded if "/" not in f.rstrip("/")}  # a file, or a folder written whole
+    inside = {f for f in recorded if "/" in f.rstrip("/")}  # files inside a folder (run.json's figures/x.png)
+    foreign = []
+    for n in present:
+        if n == manifest or n in whole:
+            continue
+        path = out / n
+        listed = {f for f in inside if f.split("/", 1)[0] == n}
+        if path.is_dir() and not path.is_symlink() and listed:
+            foreign += [f"{n}/{q.relative_to(path).as_posix()}" for q in sorted(path.rglob("*"))
+                        if q.is_file() and f"{n}/{q.relative_to(path).as_posix()}" not in listed]
+        else:
+            foreign.append(n + ("/" if path.is_dir() else ""))
+    return foreign
+
+
 def clear_run(out: Path, names=RUN_FILES) -> None:
     """Remove the previous run's files from ``out`` (``run.json`` first: a folder whose run.json is missing
     holds no complete run) and the temporary files of a run that was killed, so that a folder never mixes two

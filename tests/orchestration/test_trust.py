@@ -264,3 +264,48 @@ def test_a_later_run_removes_the_temporary_files_of_a_killed_one(tmp_path):
     with outdir.claim(tmp_path):
         pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def _cli_run(out, *extra):
+    from orchestration import cli
+
+    return cli.main(["run", "paper", "--engine", "direct", "--stop-time", "0.2", "--out", str(out), "--quiet",
+                     *extra])
+
+
+def test_a_folder_holding_a_users_files_under_the_run_names_is_refused(tmp_path, capsys):
+    """`mwmr run --out .` in a folder with the user's own figures/ and metrics.json (no run.json): exit 2 naming
+    them, and nothing of the user's is touched (it used to delete figures/ recursively)."""
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "mine.png").write_bytes(b"the user's figure")
+    (tmp_path / "metrics.json").write_text('{"the": "user\'s"}')
+    for extra in ((), ("--no-figures",)):
+        assert _cli_run(tmp_path, *extra) == 2
+        err = capsys.readouterr().err
+        assert "metrics.json" in err and "figures/" in err and "no earlier mwmr run wrote" in err
+    assert (tmp_path / "figures" / "mine.png").read_bytes() == b"the user's figure"
+    assert json.loads((tmp_path / "metrics.json").read_text()) == {"the": "user's"}
+
+
+def test_a_run_replaces_only_what_the_previous_run_recorded(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert _cli_run(out) == 0
+    first = json.loads((out / "run.json").read_text())
+    assert _cli_run(out) == 0  # its own files: replaced
+    assert json.loads((out / "run.json").read_text())["run_id"] != first["run_id"]
+    (out / "figures" / "mine.png").write_bytes(b"added by the user")  # inside the run's figures/: not its own
+    (out / "notes.txt").write_text("beside the run's files: untouched")
+    assert _cli_run(out) == 2
+    assert "figures/mine.png" in capsys.readouterr().err
+    assert (out / "figures" / "mine.png").exists() and (out / "notes.txt").exists() and (out / "run.json").exists()
+
+
+def test_a_comparison_folder_can_be_compared_into_again(tmp_path):
+    from orchestration import cli
+
+    out = tmp_path / "c"
+    args = ["compare", "paper", "--engine", "direct", "--stop-time", "1", "--no-variant", "--no-figures", "--quiet",
+            "--out", str(out)]
+    assert cli.main(args) == 0
+    assert set(json.loads((out / "compare.json").read_text())["files"]) >= {"table3.csv", "report.md", "smc/"}
+    assert cli.main(args) == 0
