@@ -12,7 +12,12 @@ def _build_fmus(args) -> int:
     from fmus.build import build_all
 
     problems = 0
-    for path in build_all(args.out):
+    try:
+        paths = build_all(args.out)
+    except (ValueError, OSError) as exc:
+        print(f"mwmr build-fmus: {_os_error(exc) if isinstance(exc, OSError) else exc}", file=sys.stderr)
+        return 2
+    for path in paths:
         print(path)
         if args.validate:
             from fmpy.validation import validate_fmu
@@ -73,6 +78,9 @@ def _run(args) -> int:
     except ValueError as exc:  # input errors: system, parameters, output folder (in use too), FMU archives, size
         print(f"mwmr run: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path that cannot be used (too long, below a file, the FMU folder a file, ...)
+        print(f"mwmr run: {_os_error(exc)}", file=sys.stderr)
+        return 2
     s = result.status
     print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
           f"{s['steps_done']}/{s['steps_planned']} steps in {result.wall_time:.2f} s, status {s['status']}")
@@ -89,6 +97,12 @@ def _run(args) -> int:
         print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
     return 0
+
+
+def _os_error(exc: OSError) -> str:
+    """An OSError as one line naming the path and the reason."""
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{exc.strerror or exc}"
 
 
 def _output_every(system, interval: float | None) -> int:
@@ -127,15 +141,13 @@ def _check_disk(system, every: int, out: Path) -> None:
     probe = next((p for p in [out, *out.resolve().parents] if p.exists()), Path("/"))
     free = shutil.disk_usage(probe).free
     if need > free:
-        raise ValueError(f"results.csv would need about {need / 2**30:.1f} GiB ({n_rows} rows x {width} columns), "
+        raise ValueError(f"results.csv would need about {need / 2**30:.3g} GiB ({n_rows:.3g} rows x {width} columns), "
                          f"{probe} has {free / 2**30:.1f} GiB free; use --output-interval to record fewer rows")
 
 
 def _compare(args) -> int:
     from . import interrupt, outdir
-    from .compare import compare
-
-    from .compare import COMPARE_FILES, COMPARE_MANIFEST
+    from .compare import COMPARE_FILES, COMPARE_MANIFEST, compare
 
     out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
@@ -198,6 +210,8 @@ def _sweep(args) -> int:
             raise SpecError(f"--stop-time {args.stop_time!r} is invalid: must be positive")
         if args.limit is not None and args.limit < 1:
             raise SpecError(f"--limit {args.limit!r} is invalid: must be a positive integer")
+        if args.workers is not None and args.workers < 1:
+            raise SpecError(f"--workers {args.workers!r} is invalid: must be a positive integer")
     except SpecError as exc:
         print(f"mwmr sweep: {exc}", file=sys.stderr)
         return 2
@@ -208,6 +222,10 @@ def _sweep(args) -> int:
                     keep_failed=args.keep_failed)
     except SpecError as exc:  # dask.distributed missing
         print(f"mwmr sweep: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, OSError, TimeoutError) as exc:  # a scheduler address that is none, refuses or is silent
+        what = f"--scheduler {args.scheduler}: " if args.scheduler else ""
+        print(f"mwmr sweep: {what}{_os_error(exc) if isinstance(exc, OSError) else exc}", file=sys.stderr)
         return 2
     print(f"{spec.name}: {res['cases']} cases, {res['ran']} run now, {res['skipped']} already done, "
           f"{res['failed_total']} failed in all; {res['wall_time_s']:.1f} s -> {res['summary']}")

@@ -86,7 +86,7 @@ class SweepSpec:
 def load_spec(path: Path | str) -> SweepSpec:
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a UTF-8 BOM (some editors write one) is no error
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise SpecError(f"{path}: cannot be read as TOML: {exc}") from None
     return spec_from_dict(data, str(path))

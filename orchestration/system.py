@@ -53,13 +53,16 @@ COUPLINGS = ("gauss-seidel", "jacobi", "jacobi-early")
 DEFAULT_ORDER = ("FormationMPC", "WheelController", "MecanumPlant", "MecanumLeader")
 #: Tolerance of "a component step is a whole multiple of the base step".
 STEP_RTOL = 1e-9
+#: The most base steps a run may have (about 300 years of simulated time at h = 0.01 s).
+MAX_STEPS = 10**12
 
 
 def base_steps(duration: float, h: float) -> int | None:
     """``duration`` as a whole number (>= 1) of base steps ``h``, or None when it is not one (to
     :data:`STEP_RTOL`)."""
     ratio = duration / h
-    if not (ratio > 0 and abs(ratio - round(ratio)) <= STEP_RTOL * ratio and round(ratio) >= 1):
+    if not (math.isfinite(ratio) and ratio > 0 and abs(ratio - round(ratio)) <= STEP_RTOL * ratio
+            and round(ratio) >= 1):
         return None
     return int(round(ratio))
 
@@ -211,7 +214,11 @@ def validate(system: System) -> None:
         _fail(system, "system.step", f"{system.step!r} must be positive")
     if not system.stop_time > system.start_time:
         _fail(system, "system.stop_time", f"{system.stop_time!r} must be after start_time {system.start_time!r}")
-    if base_steps(system.stop_time - system.start_time, system.step) is None:
+    n_steps = base_steps(system.stop_time - system.start_time, system.step)
+    if n_steps is not None and n_steps > MAX_STEPS:
+        _fail(system, "system.stop_time", f"{system.stop_time!r} is {n_steps:.3g} base steps of h = {system.step!r}: "
+                                          f"more than {MAX_STEPS:.0e}, a run no machine finishes")
+    if n_steps is None:
         _fail(system, "system.stop_time", f"{system.stop_time!r} is not a whole number of base steps h = "
                                           f"{system.step!r} after start_time {system.start_time!r} "
                                           f"({(system.stop_time - system.start_time) / system.step:.6g} steps)")
@@ -372,7 +379,7 @@ def from_dict(data: dict, source: str) -> System:
 def load(path: Path | str) -> System:
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a UTF-8 BOM (some editors write one) is no error
     except tomllib.TOMLDecodeError as exc:
         raise SystemError_(f"{path}: not valid TOML: {exc}") from None
     except UnicodeDecodeError:

@@ -1,0 +1,90 @@
+"""The command line over a corpus of bad inputs: every one exits 2 (a user error) with a one-line message that
+names the input, and none ends in a traceback.  Grow it with each bug found."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from orchestration import cli
+
+
+@pytest.fixture
+def paths(tmp_path):
+    d = tmp_path
+    (d / "afile").write_text("x")
+    os.mkfifo(d / "fifo")
+    (d / "empty.toml").write_text("")
+    run1 = d / "run1"
+    run1.mkdir()
+    (run1 / "results.csv").write_text("time,a\n0,1\n")
+    (run1 / "run.json").write_text("{}")
+    (d / "header-only").mkdir()
+    (d / "header-only" / "results.csv").write_text("time,plant1.x\n")
+    (d / "spec.toml").write_text("[sweep]\nname = 'x'\nbase = 'paper'\nsamples = 2\n[vary]\n"
+                                 "mass_scale = { uniform = [0.9, 1.1] }\n")
+    (d / "notacase.toml").write_text("[sweep]\nname = 'x'\nbase = 'paper'\n[vary]\nmass_scale = 'heavy'\n")
+    return d
+
+
+def _corpus(d):
+    long = str(d / ("a" * 300))
+    fast = ["--engine", "direct", "--stop-time", "0.1", "--quiet"]
+    return [
+        (["run", "paper", "--stop-time", "nan"], "system.stop_time: nan"),
+        (["run", "paper", "--stop-time", "inf"], "system.stop_time: inf"),
+        (["run", "paper", "--stop-time", "-1"], "system.stop_time: -1.0"),
+        (["run", "paper", "--stop-time", "abc"], "--stop-time"),
+        (["run", "paper", "--stop-time", "1e300"], "system.stop_time: 1e+300"),
+        (["run", "paper", "--stop-time", "0.004"], "system.stop_time: 0.004"),
+        (["run", "paper", "--output-interval", "0"], "--output-interval 0.0"),
+        (["run", "paper", "--output-interval", "nan"], "--output-interval nan"),
+        (["run", "paper", "--output-interval", "inf"], "--output-interval inf"),
+        (["run", "paper", "--output-interval", "0.015"], "--output-interval 0.015"),
+        (["run", "paper", *fast, "--out", str(d / "afile")], "afile is a file"),
+        (["run", "paper", *fast, "--out", str(d / "fifo")], "fifo is a file"),
+        (["run", "paper", *fast, "--out", long], "aaaa"),
+        (["run", "paper", *fast, "--out", str(d / "afile" / "below")], "below cannot be made"),
+        (["run", "paper", "--stop-time", "0.1", "--quiet", "--fmu-dir", str(d / "afile"), "--out", str(d / "o1")],
+         "afile"),
+        (["run", "nonexistent-scenario"], "nonexistent-scenario"),
+        (["run", str(d / "empty.toml")], "empty.toml"),
+        (["run", str(d / "afile")], "afile"),
+        (["plot", str(d / "nothing")], "nothing"),
+        (["plot", str(d / "run1")], "run1"),
+        (["plot", str(d / "header-only")], "header-only"),
+        (["build-fmus", "--out", str(d / "afile")], "afile"),
+        (["sweep", str(d / "spec.toml"), "--workers", "0", "--out", str(d / "s1"), "--quiet"], "--workers 0"),
+        (["sweep", str(d / "spec.toml"), "--limit", "0", "--out", str(d / "s2"), "--quiet"], "--limit 0"),
+        (["sweep", str(d / "notacase.toml"), "--out", str(d / "s3"), "--quiet"], "mass_scale"),
+        (["sweep", str(d / "spec.toml"), "--scheduler", "not-an-address", "--out", str(d / "s4"), "--quiet"],
+         "--scheduler not-an-address"),
+        (["sweep", str(d / "nothing.toml")], "nothing.toml"),
+    ]
+
+
+def test_bad_inputs_exit_2_with_a_message_and_no_traceback(paths, capsys):
+    failures = []
+    for argv, named in _corpus(paths):
+        try:
+            code = cli.main(argv)
+        except SystemExit as exc:  # argparse's own errors
+            code = exc.code
+        except BaseException as exc:  # a traceback a user would see
+            failures.append(f"{argv}: {type(exc).__name__}: {exc}")
+            continue
+        err = capsys.readouterr().err.strip()
+        if code != 2 or not err or named not in err or "Traceback" in err:
+            failures.append(f"{argv}: exit {code}, stderr {err[-300:]!r}")
+    assert not failures, "\n".join(failures)
+
+
+def test_a_utf8_bom_is_no_error(tmp_path):
+    """Some editors start a file with a UTF-8 byte-order mark: a sweep spec or a system file reads all the same."""
+    from orchestration.sweep import load_spec
+
+    spec = tmp_path / "bom.toml"
+    spec.write_bytes(b"\xef\xbb\xbf" + b"[sweep]\nname = 'bom'\nbase = 'paper'\nsamples = 1\n[vary]\n"
+                     b"mass_scale = { uniform = [0.9, 1.1] }\n")
+    assert load_spec(spec).name == "bom"
