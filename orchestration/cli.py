@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import signal
 import sys
 from pathlib import Path
@@ -388,9 +390,21 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The exit status when the reader of standard output went away (``mwmr run ... | head -1``): 128 + SIGPIPE, as
+#: for a program that SIGPIPE ended; what the command wrote to files is complete.
+EXIT_BROKEN_PIPE = 141
+
+
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except BrokenPipeError:
+        # the reader of stdout is gone: no traceback, and none at exit when Python flushes stdout again
+        with contextlib.suppress(OSError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

@@ -88,3 +88,18 @@ def test_a_utf8_bom_is_no_error(tmp_path):
     spec.write_bytes(b"\xef\xbb\xbf" + b"[sweep]\nname = 'bom'\nbase = 'paper'\nsamples = 1\n[vary]\n"
                      b"mass_scale = { uniform = [0.9, 1.1] }\n")
     assert load_spec(spec).name == "bom"
+
+
+def test_output_into_a_closed_pipe_is_no_traceback(tmp_path):
+    """`mwmr run ... | head -1`: the run's files are complete, no traceback, exit 141 (as after SIGPIPE)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "orchestration.cli", "run", "paper", "--engine", "direct", "--stop-time", "0.5",
+           "--out", str(out), "--quiet", "--no-figures"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader goes away before the summary is printed (as head -1 does after its line)
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == cli.EXIT_BROKEN_PIPE and "Traceback" not in err, err
+    assert (out / "run.json").exists() and (out / "results.csv").exists()
