@@ -145,5 +145,6 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     result.metrics = acc.result(result.ok) if acc is not None and rows > 1 else None
     result.csv_path = csv_path if record is not None and record.committed else None
     result.notes = list(record.notes) if record is not None else []
+    result.warnings = engine.warnings() if hasattr(engine, "warnings") else {"count": 0, "first": []}
     result.loop_time = loop_time
     return result

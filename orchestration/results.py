@@ -52,6 +52,9 @@ class RunResult:
     loop_time: float = float("nan")
     #: what the run had to say about its files beside its status (run.json ``notes``), e.g. a writer take-over
     notes: list = field(default_factory=list)
+    #: what the components reported while stepping (a failed QP's reason, an FMU's warnings): ``count`` and the
+    #: ``first`` ones with ``time``, ``component``, ``message`` (run.json and metrics.json ``warnings``)
+    warnings: dict = field(default_factory=lambda: {"count": 0, "first": []})
 
     @property
     def ok(self) -> bool:
@@ -227,6 +230,13 @@ def summary_lines(metrics: dict) -> list[str]:
                          f"{_cell(f['formation_error_max_after_20s_m'], na.get('formation_error_max_after_20s_m'), 'm')}")
         lines.append(f"  max applied torque {_cell(f['tau_applied_max_abs'], unit='N m')} "
                      f"(commanded {_cell(f['tau_commanded_max_abs'], unit='N m')})")
+        if f.get("qp_failed_samples"):
+            lines.append(f"  failed QP samples: {f['qp_failed_samples']} (the MPC held u(k-1) at each)")
+    w = metrics.get("warnings") or {}
+    if w.get("count"):
+        first = w["first"][0]
+        lines.append(f"warnings: {w['count']} (the first at t = {first['time']:.6g} s, {first['component']}: "
+                     f"{first['message']}; the first {len(w['first'])} in run.json)")
     return lines
 
 
@@ -385,6 +395,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
     if not result.ok:
         metrics["reason"] = f"{result.status['status']}: {result.status['message']}"
     metrics["run_id"] = run_id
+    metrics["warnings"] = getattr(result, "warnings", {"count": 0, "first": []})
     atomic_write_text(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))
     files = ["results.csv", "metrics.json"]
     if figures and len(result.data) > 1:
@@ -402,6 +413,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
         "wall_time_s": result.wall_time,
         "status": result.status,
         "notes": list(getattr(result, "notes", [])),
+        "warnings": getattr(result, "warnings", {"count": 0, "first": []}),
         "files": files,
         **(extra or {}),
     }

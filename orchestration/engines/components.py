@@ -109,6 +109,18 @@ class ComponentEngine(Engine):
                     self.pending[i] = None
         return values
 
+    def warnings(self) -> dict:
+        """What the components reported while stepping (the block's notes; an FMU's logged warnings): how many,
+        and the first :data:`WARNINGS_KEPT` by time with the component."""
+        first = sorted(((t, rt.name, text) for rt in self.runtimes for t, text in getattr(rt, "notes", [])),
+                       key=lambda w: w[0])[:WARNINGS_KEPT]
+        return {"count": sum(getattr(rt, "n_notes", 0) for rt in self.runtimes),
+                "first": [{"time": t, "component": name, "message": text} for t, name, text in first]}
+
     def close(self) -> None:
         for rt in self.runtimes:
             rt.close()
+
+
+#: Warnings a run records with their time and component (the others are counted).
+WARNINGS_KEPT = 10

@@ -23,8 +23,9 @@ class DirectRuntime(Runtime):
         self.parameters = dict(component.parameters)
         self.block = None
         self.state = None
-        #: the notes the block's steps returned (a failed QP's reason, say): (t, note), the first ones
+        #: the notes the block's steps returned (a failed QP's reason, say): (t, note), the first ones, and how many
         self.notes: list[tuple[float, str]] = []
+        self.n_notes = 0
 
     def initialize(self, t0: float) -> np.ndarray:
         try:
@@ -41,8 +42,10 @@ class DirectRuntime(Runtime):
             self.state, out, note = self._step(t, self.state, inputs.tolist(), h)
         except Exception as exc:
             raise StepFailure(self.name, "step", t, str(exc)) from None
-        if note is not None and len(self.notes) < MAX_NOTES:
-            self.notes.append((t, note))
+        if note is not None:
+            self.n_notes += 1
+            if len(self.notes) < MAX_NOTES:
+                self.notes.append((t, note))
         return np.array(out)
 
     def close(self) -> None:

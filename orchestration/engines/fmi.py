@@ -10,6 +10,7 @@ import numpy as np
 from ..fmu import ComponentError, FMUArchive, FMUComponent
 from .base import StepFailure
 from .components import ComponentEngine, Runtime
+from .direct import MAX_NOTES
 
 
 class FMPyRuntime(Runtime):
@@ -33,6 +34,10 @@ class FMPyRuntime(Runtime):
         self.order = None if np.array_equal(order, np.arange(len(order))) else order
         self.parameters = dict(component.parameters)
         self.initialized = False
+        #: the warnings the FMU logged while stepping (a failed QP's reason, say): (t, message), the first ones,
+        #: and how many
+        self.notes: list[tuple[float, str]] = []
+        self.n_notes = 0
 
     def _failure(self, call: str, exc: Exception) -> StepFailure:
         if isinstance(exc, ComponentError):
@@ -60,8 +65,11 @@ class FMPyRuntime(Runtime):
         return out if self.order is None else out[self.order]
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
+        seen = self.c._n_logged
         try:
             out = self.c.step(t, h, inputs)
+            if self.c._n_logged != seen:
+                self._note(t, seen)
         except ComponentError as exc:
             # an output that is not finite: the FMU refused the step (fmi2Error) and holds the values for
             # diagnostics; handed to the loop, its divergence monitor names the signal (status "diverged")
@@ -69,6 +77,14 @@ class FMPyRuntime(Runtime):
             if out is None or np.all(np.isfinite(out)):
                 raise self._failure("fmi2DoStep", exc) from None
         return out if self.order is None else out[self.order]
+
+    def _note(self, t: float, seen: int) -> None:
+        new = self.c.messages[max(len(self.c.messages) - (self.c._n_logged - seen), 0):]
+        for m in new:
+            if m.startswith("[WARNING]"):
+                self.n_notes += 1
+                if len(self.notes) < MAX_NOTES:
+                    self.notes.append((t, m[len("[WARNING] "):]))
 
     def close(self) -> None:
         try:

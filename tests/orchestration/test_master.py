@@ -265,3 +265,25 @@ def test_qp_failed_samples_counts_mpc_samples_not_rows():
     assert r.ok, r.status
     assert np.all(r["mpc1.qp_status"][1:] == 2)
     assert r.metrics["followers"][0]["qp_failed_samples"] == 100
+
+
+@pytest.mark.parametrize("engine", ["direct", "fmpy"])
+def test_failed_qp_reasons_reach_the_run_files_and_the_summary(engine, archives, tmp_path):
+    """The reasons of failed QP samples (and an FMU's warnings) with their times: counted, the first ones kept in
+    run.json and metrics.json, and the summary says so."""
+    import json
+
+    from orchestration.results import summary_lines, write_run
+    from orchestration.scenarios import paper
+
+    system = paper().with_overrides(stop_time=1.0, parameters_by_fmu={"FormationMPC": {"x_min_2": 5.0}})
+    r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+    assert r.ok
+    assert r.warnings["count"] == 10 and len(r.warnings["first"]) == 10  # one per MPC sample of 1 s
+    first = r.warnings["first"][0]
+    assert first["time"] == 0.0 and first["component"] == "mpc1" and "QP failed" in first["message"]
+    metrics = write_run(r, tmp_path, figures=False)
+    for name in ("run.json", "metrics.json"):
+        assert json.loads((tmp_path / name).read_text())["warnings"]["count"] == 10
+    text = "\n".join(summary_lines(metrics))
+    assert "failed QP samples: 10" in text and "warnings: 10 (the first at t = 0 s, mpc1: " in text
