@@ -33,6 +33,7 @@ import itertools
 import json
 import math
 import os
+import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -272,8 +273,11 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
         from .results import compute_metrics
 
         spec = SweepSpec(**spec_dict)
-        result = run(case_system(spec, case), engine=spec.engine, fmu_dir=fmu_dir, progress=False)
-        if len(result.data) > 1:
+        system = case_system(spec, case)
+        # streamed like a run: the metrics accumulate at every communication point and only the first and last
+        # rows stay in memory, so a worker's memory does not depend on the case's length
+        result = run(system, engine=spec.engine, fmu_dir=fmu_dir, progress=False, keep_every=max(system.n_steps, 1))
+        if result.metrics is not None or len(result.data) > 1:
             fs = compute_metrics(result)["followers"]
             first = fs[0]
             for table in ("table3", "table2"):
@@ -298,14 +302,26 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
 
 
 def finished_rows(out: Path) -> dict[str, dict]:
+    """The case rows already in ``out/cases``; a file that is not one (unreadable, not JSON, or JSON that is no
+    case row) is named on stderr and its case run again."""
     rows = {}
     for f in sorted((out / "cases").glob("*.json")):
         try:
-            row = json.loads(f.read_text())
-        except (OSError, ValueError):
-            continue  # never written completely: it is run again
+            row = json.loads(f.read_text(encoding="utf-8-sig"))
+        except (OSError, ValueError) as exc:
+            print(f"mwmr sweep: warning: {f} cannot be read ({exc}); its case is run again", file=sys.stderr)
+            continue
+        if not (isinstance(row, dict) and isinstance(row.get("id"), str) and row["id"] == f.stem
+                and isinstance(row.get("status"), str)):
+            print(f"mwmr sweep: warning: {f} is no case row of mwmr sweep; its case is run again", file=sys.stderr)
+            continue
         rows[row["id"]] = row
     return rows
+
+
+def case_count(spec: SweepSpec) -> int:
+    """How many cases the spec makes (samples x the grid's combinations), computed without making them."""
+    return spec.samples * math.prod(len(v) for v in spec.grid.values())
 
 
 def write_summary(out: Path, rows: list[dict]) -> Path:
@@ -329,6 +345,12 @@ def write_summary(out: Path, rows: list[dict]) -> Path:
     return path
 
 
+#: The most cases a spec may make without ``--limit`` (each is expanded in memory before the sweep starts).
+MAX_CASES = 100_000
+#: The lock of a sweep folder (as a run's: an exclusive flock, see orchestration.outdir).
+SWEEP_LOCK = ".mwmr-sweep.lock"
+
+
 def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
           limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str | None = None,
           progress: bool | None = None, keep_failed: bool = False) -> dict:
@@ -338,16 +360,35 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     import dataclasses
 
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        import dask.distributed  # noqa: F401 - only whether it is there: _sweep_locked uses it
     except ImportError as exc:
         raise SpecError(f"mwmr sweep needs dask.distributed: pip install \".[sweep]\" ({exc})") from None
-
-    from fmus.build import ensure_built
 
     if stop_time is not None:
         spec = dataclasses.replace(spec, stop_time=float(stop_time))
     out = Path(out)
+    total = case_count(spec)
+    if total > MAX_CASES and limit is None:
+        raise SpecError(f"the spec makes {total:,} cases, more than {MAX_CASES:,}: give --limit N to run the first N "
+                        f"(or make fewer samples or grid points)")
     (out / "cases").mkdir(parents=True, exist_ok=True)
+    from .outdir import _take_lock
+
+    lock_fd = _take_lock(out, out / SWEEP_LOCK)  # one sweep per folder (FolderInUse names the other one)
+    try:
+        return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed)
+    finally:
+        (out / SWEEP_LOCK).unlink(missing_ok=True)
+        os.close(lock_fd)
+
+
+def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed) -> dict:
+    import dataclasses
+
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    from fmus.build import ensure_built
+
     cases = list(expand(spec, limit))
     done = finished_rows(out)
     todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]

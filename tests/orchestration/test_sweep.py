@@ -216,3 +216,51 @@ def test_cli_sweep_hands_its_options_to_the_sweep(tmp_path, monkeypatch, capsys)
     assert code == 0, capsys.readouterr().err
     assert seen == {"scheduler": None, "workers": 3, "limit": 4, "stop_time": 0.5, "fmu_dir": str(tmp_path / "f"),
                     "progress": False, "keep_failed": True, "out": tmp_path / "o", "name": "opts"}
+
+
+def test_a_huge_spec_is_refused_before_any_case_is_made(tmp_path):
+    """2e8 cases: counted, not expanded (it used to end in MemoryError), and refused unless --limit is given."""
+    import time as _time
+
+    from orchestration.sweep import MAX_CASES, SpecError, case_count, spec_from_dict, sweep
+
+    spec = spec_from_dict({"sweep": {"name": "huge", "base": "paper", "samples": 200_000_000},
+                           "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}, "<test>")
+    assert case_count(spec) == 200_000_000 > MAX_CASES
+    start = _time.monotonic()
+    with pytest.raises(SpecError, match="200,000,000 cases, more than 100,000: give --limit"):
+        sweep(spec, tmp_path / "s")
+    assert _time.monotonic() - start < 5
+
+
+def test_a_sweep_folder_is_locked_like_a_run_folder(tmp_path):
+    import os
+
+    from orchestration import outdir
+    from orchestration.sweep import SWEEP_LOCK, spec_from_dict, sweep
+
+    spec = spec_from_dict({"sweep": {"name": "locked", "base": "paper", "samples": 1},
+                           "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}, "<test>")
+    out = tmp_path / "s"
+    out.mkdir()
+    fd = outdir._take_lock(out, out / SWEEP_LOCK)  # another sweep holds it
+    try:
+        with pytest.raises(outdir.FolderInUse, match=f"pid {os.getpid()}"):
+            sweep(spec, out)
+    finally:
+        os.close(fd)
+
+
+def test_a_malformed_case_file_is_run_again_with_a_warning(tmp_path, capsys):
+    from orchestration.sweep import finished_rows
+
+    cases = tmp_path / "cases"
+    cases.mkdir()
+    (cases / "00000-aaaaaaaa.json").write_text('{"id": "00000-aaaaaaaa", "status": "ok", "success": true}')
+    (cases / "00001-bbbbbbbb.json").write_text("[]")  # valid JSON, no case
+    (cases / "00002-cccccccc.json").write_text('{"id": "00009-zzzzzzzz", "status": "ok"}')  # another case's row
+    (cases / "00003-dddddddd.json").write_text('{"id": "00003-ddd')  # cut short
+    rows = finished_rows(tmp_path)
+    assert list(rows) == ["00000-aaaaaaaa"]
+    err = capsys.readouterr().err
+    assert all(f"0000{i}-" in err for i in (1, 2, 3)) and err.count("run again") == 3
