@@ -7,6 +7,7 @@ import contextlib
 import os
 import signal
 import sys
+import threading
 from pathlib import Path
 
 
@@ -69,9 +70,11 @@ def _run(args) -> int:
         with outdir.claim(out), interrupt.stop_on_signals():
             result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args),
                          csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
+            late = None
             try:
                 metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
                                     figures=not args.no_figures)
+                late = interrupt.pending() if result.status["status"] != "interrupted" else None
             except OSError as exc:  # a full disk, say: what could be written stays
                 print(f"mwmr run: failed: the run's files in {out} could not all be written: "
                       f"{exc.strerror or exc}{f' ({exc.filename})' if exc.filename else ''}; status of the run: "
@@ -95,6 +98,10 @@ def _run(args) -> int:
     if s["status"] == "interrupted":
         print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
         return interrupt.exit_code(signal.Signals[s["signal"]])
+    if late is not None:  # a signal while the files were written: they are complete, but say it and exit so
+        print(f"mwmr run: {signal.Signals(late).name} received while the run's files were written (they are "
+              f"complete in {out})", file=sys.stderr)
+        return interrupt.exit_code(late)
     if not result.ok:
         print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
@@ -395,16 +402,41 @@ def make_parser() -> argparse.ArgumentParser:
 EXIT_BROKEN_PIPE = 141
 
 
+class _Terminated(BaseException):
+    """SIGTERM outside a run's own handling (imports, FMU extraction, figures, the final writes): unwinds like
+    Ctrl-C, so that the cleanup of every ``finally`` runs (extracted FMUs removed, temporary files gone)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
+    previous = signal.getsignal(signal.SIGTERM)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         return args.func(args)
+    except KeyboardInterrupt:  # SIGINT outside a run: what was being done is cleaned up; nothing half-written
+        print("mwmr: interrupted by SIGINT", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except _Terminated as exc:
+        print(f"mwmr: interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except BrokenPipeError:
         # the reader of stdout is gone: no traceback, and none at exit when Python flushes stdout again
         with contextlib.suppress(OSError):
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -103,3 +103,24 @@ def test_output_into_a_closed_pipe_is_no_traceback(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == cli.EXIT_BROKEN_PIPE and "Traceback" not in err, err
     assert (out / "run.json").exists() and (out / "results.csv").exists()
+
+
+@pytest.mark.parametrize("how, code", [("sigint", 130), ("sigterm", 143)])
+def test_a_signal_outside_the_run_exits_128_plus_its_number_without_a_traceback(monkeypatch, capsys, how, code):
+    """Ctrl-C or SIGTERM while a command imports, extracts FMUs or draws (outside a run's own handling): the
+    command unwinds (its cleanup runs) and exits 130/143 with one line."""
+    import signal
+    import time
+
+    def interrupted(args):
+        if how == "sigint":
+            raise KeyboardInterrupt
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises here
+        raise AssertionError("SIGTERM was not handled")
+
+    monkeypatch.setattr(cli, "_plot", interrupted)
+    assert cli.main(["plot", "anything"]) == code
+    err = capsys.readouterr().err
+    assert "interrupted by SIG" in err and "Traceback" not in err
+    assert signal.getsignal(signal.SIGTERM) is not cli._raise_terminated  # restored
