@@ -44,15 +44,17 @@ static void expect(fmi2Status got, fmi2Status want, const char *what) {
     check(got == want, what, d);
 }
 
-/* the functions */
+/* the functions, listed once (declared here, loaded in main) */
+#define FMI2_FUNCTIONS(X)                                                                                      \
+    X(fmi2Instantiate) X(fmi2FreeInstance) X(fmi2SetDebugLogging) X(fmi2SetupExperiment)                        \
+    X(fmi2EnterInitializationMode) X(fmi2ExitInitializationMode) X(fmi2Terminate) X(fmi2Reset) X(fmi2GetReal)  \
+    X(fmi2GetInteger) X(fmi2GetBoolean) X(fmi2GetString) X(fmi2SetReal) X(fmi2SetInteger) X(fmi2SetBoolean)     \
+    X(fmi2SetString) X(fmi2GetFMUstate) X(fmi2SetFMUstate) X(fmi2FreeFMUstate) X(fmi2SerializedFMUstateSize)    \
+    X(fmi2SerializeFMUstate) X(fmi2DeSerializeFMUstate) X(fmi2GetDirectionalDerivative)                         \
+    X(fmi2SetRealInputDerivatives) X(fmi2GetRealOutputDerivatives) X(fmi2DoStep) X(fmi2CancelStep)              \
+    X(fmi2GetStatus) X(fmi2GetRealStatus) X(fmi2GetIntegerStatus) X(fmi2GetBooleanStatus) X(fmi2GetStringStatus)
 #define F(name) static name##TYPE *name##_;
-F(fmi2Instantiate) F(fmi2FreeInstance) F(fmi2SetDebugLogging) F(fmi2SetupExperiment) F(fmi2EnterInitializationMode)
-F(fmi2ExitInitializationMode) F(fmi2Terminate) F(fmi2Reset) F(fmi2GetReal) F(fmi2GetInteger) F(fmi2GetBoolean)
-F(fmi2GetString) F(fmi2SetReal) F(fmi2SetInteger) F(fmi2SetBoolean) F(fmi2SetString) F(fmi2GetFMUstate)
-F(fmi2SetFMUstate) F(fmi2FreeFMUstate) F(fmi2SerializedFMUstateSize) F(fmi2SerializeFMUstate)
-F(fmi2DeSerializeFMUstate) F(fmi2GetDirectionalDerivative) F(fmi2SetRealInputDerivatives)
-F(fmi2GetRealOutputDerivatives) F(fmi2DoStep) F(fmi2CancelStep) F(fmi2GetStatus) F(fmi2GetRealStatus)
-F(fmi2GetIntegerStatus) F(fmi2GetBooleanStatus) F(fmi2GetStringStatus)
+FMI2_FUNCTIONS(F)
 #undef F
 
 static const char *model, *guid, *uri;
@@ -224,13 +226,7 @@ int main(int argc, char **argv) {
         return 100;
     }
 #define L(name) *(void **)(&name##_) = sym(lib, #name);
-    L(fmi2Instantiate) L(fmi2FreeInstance) L(fmi2SetDebugLogging) L(fmi2SetupExperiment) L(fmi2EnterInitializationMode)
-    L(fmi2ExitInitializationMode) L(fmi2Terminate) L(fmi2Reset) L(fmi2GetReal) L(fmi2GetInteger) L(fmi2GetBoolean)
-    L(fmi2GetString) L(fmi2SetReal) L(fmi2SetInteger) L(fmi2SetBoolean) L(fmi2SetString) L(fmi2GetFMUstate)
-    L(fmi2SetFMUstate) L(fmi2FreeFMUstate) L(fmi2SerializedFMUstateSize) L(fmi2SerializeFMUstate)
-    L(fmi2DeSerializeFMUstate) L(fmi2GetDirectionalDerivative) L(fmi2SetRealInputDerivatives)
-    L(fmi2GetRealOutputDerivatives) L(fmi2DoStep) L(fmi2CancelStep) L(fmi2GetStatus) L(fmi2GetRealStatus)
-    L(fmi2GetIntegerStatus) L(fmi2GetBooleanStatus) L(fmi2GetStringStatus)
+    FMI2_FUNCTIONS(L)
 #undef L
     model = argv[2], guid = argv[3], uri = argv[4];
     h = atof(argv[5]), discard_step = atof(argv[6]);
