@@ -33,7 +33,10 @@ import itertools
 import json
 import math
 import os
+import shutil
+import signal
 import sys
+import tempfile
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -264,8 +267,9 @@ def case_system(spec: SweepSpec, case: dict):
     return system.with_overrides(stop_time=spec.stop_time, parameters_by_fmu=overrides)
 
 
-def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
-    """Run one case and return its summary row; never raises (a failure is a row with its error)."""
+def run_case(spec_dict: dict, case: dict, fmu_dir: str, workdir: str | None = None) -> dict:
+    """Run one case and return its summary row; never raises (a failure is a row with its error).  ``workdir``:
+    where its FMUs are extracted (the sweep's own folder, which the sweep removes however its workers end)."""
     start = time.perf_counter()
     row: dict[str, Any] = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}}
     try:
@@ -276,7 +280,8 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str) -> dict:
         system = case_system(spec, case)
         # streamed like a run: the metrics accumulate at every communication point and only the first and last
         # rows stay in memory, so a worker's memory does not depend on the case's length
-        result = run(system, engine=spec.engine, fmu_dir=fmu_dir, progress=False, keep_every=max(system.n_steps, 1))
+        result = run(system, engine=spec.engine, fmu_dir=fmu_dir, progress=False, keep_every=max(system.n_steps, 1),
+                     workdir=Path(workdir) if workdir else None)
         if result.metrics is not None or len(result.data) > 1:
             fs = compute_metrics(result)["followers"]
             first = fs[0]
@@ -317,6 +322,12 @@ def finished_rows(out: Path) -> dict[str, dict]:
             continue
         rows[row["id"]] = row
     return rows
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def case_count(spec: SweepSpec) -> int:
@@ -403,16 +414,33 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
     cluster = None
     failures = 0
     if todo:
+        work = out / ".work"  # where a LocalCluster's cases extract their FMUs
+        work.mkdir(exist_ok=True)
+        scratch = tempfile.mkdtemp(prefix="mwmr-dask-")
         if scheduler:
             client = Client(scheduler)
         else:
             # the dashboard on a free port: dashboard_address=None does not turn it off (dask/distributed#8136),
             # and a second cluster on the machine would warn that port 8787 is taken
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0")
+            # its workers start with SIGINT ignored (a process that starts so keeps it): a Ctrl-C to the terminal's
+            # process group then reaches this process alone, which closes the cluster in order (no worker
+            # traceback, every case's FMUs removed by its own run); dask's scratch space goes with the cluster
+            import dask
+
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+            try:
+                with dask.config.set({"temporary-directory": scratch}):
+                    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                           processes=True, dashboard_address=":0", local_directory=scratch)
+            finally:
+                if previous is not None:
+                    signal.signal(signal.SIGINT, previous)
             client = Client(cluster)
         try:
-            futures = {client.submit(run_case, spec_dict, c, fmu_dir, key=f"case-{c['id']}", pure=False): c
+            # a LocalCluster's workers extract into the sweep's folder (removed below however they end); the
+            # workers of an existing scheduler, maybe on other machines, into their own temporary folder
+            where = None if scheduler else str(work)
+            futures = {client.submit(run_case, spec_dict, c, fmu_dir, where, key=f"case-{c['id']}", pure=False): c
                        for c in todo}
             bar = Progress(len(todo), spec.name, "case", progress)
             for fut in as_completed(futures):
@@ -432,6 +460,9 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
             client.close()
             if cluster is not None:
                 cluster.close()
+            # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
+            shutil.rmtree(work, ignore_errors=True)
+            shutil.rmtree(scratch, ignore_errors=True)
     rows = [done[c["id"]] for c in cases if c["id"] in done]
     summary = write_summary(out, rows)
     if rows:

@@ -264,3 +264,36 @@ def test_a_malformed_case_file_is_run_again_with_a_warning(tmp_path, capsys):
     assert list(rows) == ["00000-aaaaaaaa"]
     err = capsys.readouterr().err
     assert all(f"0000{i}-" in err for i in (1, 2, 3)) and err.count("run again") == 3
+
+
+@pytest.mark.parametrize("signame, code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_a_signal_to_a_sweep_leaves_no_extracted_fmu_and_no_traceback(tmp_path, fmu_paths, signame, code):
+    """Ctrl-C (to the whole process group, as a terminal sends it) or SIGTERM while cases run: exit 130/143 with one
+    line, no traceback (the workers ignore SIGINT; the sweep closes its cluster), and nothing of the cases left in
+    the temporary folder or the sweep folder (they extract into the sweep's folder, which it removes)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "spec.toml").write_text("[sweep]\nname = 'sig'\nbase = 'paper'\nsamples = 40\nseed = 1\n"
+                                        "[vary]\nmass_scale = { uniform = [0.9, 1.1] }\n")
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    out = tmp_path / "out"
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    proc = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "sweep", str(tmp_path / "spec.toml"), "--out",
+                             str(out), "--workers", "2", "--quiet", "--fmu-dir", str(fmu_dir)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ, "TMPDIR": str(tmpdir)},
+                            start_new_session=True)
+    end = time.monotonic() + 120
+    while time.monotonic() < end and len(list((out / "cases").glob("*.json"))) < 1:
+        time.sleep(0.1)
+    os.killpg(proc.pid, getattr(signal, signame))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err[-2000:]
+    assert "Traceback" not in err and f"interrupted by {signame}" in err
+    time.sleep(1)
+    assert list(tmpdir.iterdir()) == []
+    assert sorted(p.name for p in out.iterdir()) == ["cases", "spec.json", "summary.csv"]
