@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import collections
 import os
+import select
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,10 @@ CHUNK = 1024
 #: Rows sent to the writer that the record keeps, to write them itself if the writer fails: more than the writer
 #: can hold unwritten (its batch, the pipe and its file buffer are each below a chunk).
 RESEND_ROWS = 4 * CHUNK
+#: Seconds the writer may go without reading (a full pipe) before it counts as stalled and the run takes over.
+WRITER_STALL_S = 30.0
+#: Seconds between two looks at a full pipe (and at a pending SIGINT/SIGTERM).
+WRITER_POLL_S = 0.05
 
 
 class WriterError(RuntimeError):
@@ -46,12 +52,32 @@ class CSVWriter:
         self.width = len(header)
         self.proc = subprocess.Popen([sys.executable, "-m", "orchestration.csvwriter", str(self.tmp),
                                       str(self.width)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+        # written without blocking: a writer that stops reading (stalled) must not hold the run, nor a Ctrl-C
+        self.fd = self.proc.stdin.fileno()
+        os.set_blocking(self.fd, False)
         self.header_line = ",".join(header) + "\n"
-        self.proc.stdin.write(self.header_line.encode())
+        self._send(memoryview(self.header_line.encode()))
+
+    def _send(self, data: memoryview) -> None:
+        from . import interrupt
+
+        deadline = time.monotonic() + WRITER_STALL_S
+        while len(data):
+            try:
+                data = data[os.write(self.fd, data):]
+                deadline = time.monotonic() + WRITER_STALL_S
+            except BlockingIOError:  # the pipe is full: the writer is behind, or stalled
+                if interrupt.pending() is not None:
+                    raise WriterError(f"the writer of {self.path} was still behind when the run was interrupted")
+                if time.monotonic() > deadline:
+                    raise WriterError(f"the writer of {self.path} read nothing for {WRITER_STALL_S:g} s (stalled)")
+                select.select([], [self.fd], [], WRITER_POLL_S)
 
     def write(self, rows: np.ndarray) -> None:
         try:
-            self.proc.stdin.write(np.ascontiguousarray(rows, dtype="<f8").tobytes())
+            self._send(memoryview(np.ascontiguousarray(rows, dtype="<f8").tobytes()))
+        except WriterError:
+            raise
         except (BrokenPipeError, OSError) as exc:
             raise WriterError(f"the writer of {self.path} stopped: {self._error() or exc}") from None
 
@@ -65,6 +91,11 @@ class CSVWriter:
             self.proc.stdin.close()
         except OSError:
             pass
+        try:  # the writer formats what is left in the pipe, then exits; one that stalls is given up
+            self.proc.wait(timeout=WRITER_STALL_S + self.width * 1e-3)
+        except subprocess.TimeoutExpired:
+            raise WriterError(f"the writer of {self.path} did not finish within {WRITER_STALL_S:g} s (stalled)") \
+                from None
         err = self.proc.stderr.read().decode(errors="replace")
         if self.proc.wait() != 0:
             raise WriterError(f"the writer of {self.path} failed (exit {self.proc.returncode}): {err.strip()}")

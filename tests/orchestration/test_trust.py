@@ -309,3 +309,64 @@ def test_a_comparison_folder_can_be_compared_into_again(tmp_path):
     assert cli.main(args) == 0
     assert set(json.loads((out / "compare.json").read_text())["files"]) >= {"table3.csv", "report.md", "smc/"}
     assert cli.main(args) == 0
+
+
+def test_a_stalled_csv_writer_is_taken_over(tmp_path, monkeypatch):
+    """The writer process stops reading (SIGSTOP): after WRITER_STALL_S without progress the run takes over,
+    writes every row itself and ends ok, saying so (it used to wait for the writer forever, Ctrl-C included)."""
+    import signal as _signal
+
+    from orchestration import record as R
+    from orchestration.master import run
+    from orchestration.scenarios import paper
+
+    monkeypatch.setattr(R, "WRITER_STALL_S", 1.0)
+    original = R.CSVWriter.__init__
+
+    def stalled(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        os.kill(self.proc.pid, _signal.SIGSTOP)
+
+    monkeypatch.setattr(R.CSVWriter, "__init__", stalled)
+    out = tmp_path / "o"
+    out.mkdir()
+    r = run(paper().with_overrides(stop_time=30.0), engine="direct", progress=False, csv_path=out / "results.csv",
+            keep_every=10)
+    assert r.ok, r.status
+    assert len(r.notes) == 1 and "stalled" in r.notes[0]
+    assert len((out / "results.csv").read_text().splitlines()) == 1 + 3001
+
+
+def test_ctrl_c_while_the_csv_writer_is_stalled_stops_the_run_at_once(tmp_path, monkeypatch):
+    """A pending SIGINT is seen while the run waits for a stalled writer: the run stops at once (not after the
+    stall time), interrupted, with every row it recorded in results.csv."""
+    import signal as _signal
+    import threading
+    import time as _time
+
+    from orchestration import interrupt
+    from orchestration import record as R
+    from orchestration.master import run
+    from orchestration.scenarios import paper
+
+    monkeypatch.setattr(R, "WRITER_STALL_S", 60.0)
+    original = R.CSVWriter.__init__
+
+    def stalled(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        os.kill(self.proc.pid, _signal.SIGSTOP)
+        threading.Timer(0.5, lambda: interrupt._received.append(_signal.SIGINT)).start()  # as the handler does
+
+    monkeypatch.setattr(R.CSVWriter, "__init__", stalled)
+    out = tmp_path / "o"
+    out.mkdir()
+    start = _time.monotonic()
+    try:
+        r = run(paper().with_overrides(stop_time=3600.0), engine="direct", progress=False,
+                csv_path=out / "results.csv", keep_every=100)
+    finally:
+        interrupt._received.clear()
+    assert _time.monotonic() - start < 30
+    assert r.status["status"] == "interrupted", r.status
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 2 + r.status["steps_done"]
