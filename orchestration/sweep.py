@@ -324,6 +324,39 @@ def finished_rows(out: Path) -> dict[str, dict]:
     return rows
 
 
+def _connect(client_cls, address: str):
+    """A client of the scheduler at ``address``, or TimeoutError when it does not answer within dask's connect
+    timeout (``distributed.comm.timeouts.connect``): a socket that accepts and stays silent would otherwise hold
+    the sweep for ever (dask's own timeout covers the connection, not its handshake)."""
+    import threading
+
+    import dask
+    from dask.utils import parse_timedelta
+
+    timeout = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"))
+    got: dict = {}
+
+    def connect():
+        try:
+            got["client"] = client_cls(address, timeout=timeout)
+        except BaseException as exc:  # handed to the caller
+            got["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(timeout + CONNECT_GRACE_S)
+    if thread.is_alive():
+        raise TimeoutError(f"no answer from the scheduler within {timeout:g} s (it accepted the connection and "
+                           f"stayed silent: is it a dask scheduler?)")
+    if "error" in got:
+        raise got["error"]
+    return got["client"]
+
+
+#: Seconds beyond dask's connect timeout that a scheduler's handshake may take.
+CONNECT_GRACE_S = 5.0
+
+
 def _main_thread() -> bool:
     import threading
 
@@ -393,74 +426,83 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
         os.close(lock_fd)
 
 
+def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work, scratch) -> int:
+    """Run the cases ``todo`` on a cluster (an existing scheduler's, else a LocalCluster made here), writing each
+    one's row as it finishes; the number that failed."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    failures = 0
+    if scheduler:
+        client = _connect(Client, scheduler)
+    else:
+        # the dashboard on a free port: dashboard_address=None does not turn it off (dask/distributed#8136),
+        # and a second cluster on the machine would warn that port 8787 is taken
+        # its workers start with SIGINT ignored (a process that starts so keeps it): a Ctrl-C to the terminal's
+        # process group then reaches this process alone, which closes the cluster in order (no worker
+        # traceback, every case's FMUs removed by its own run); dask's scratch space goes with the cluster
+        import dask
+
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+        try:
+            with dask.config.set({"temporary-directory": scratch}):
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                       processes=True, dashboard_address=":0", local_directory=scratch)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        client = Client(cluster)
+    try:
+        # a LocalCluster's workers extract into the sweep's folder (removed below however they end); the
+        # workers of an existing scheduler, maybe on other machines, into their own temporary folder
+        where = None if scheduler else str(work)
+        futures = {client.submit(run_case, spec_dict, c, fmu_dir, where, key=f"case-{c['id']}", pure=False): c
+                   for c in todo}
+        bar = Progress(len(todo), spec.name, "case", progress)
+        for fut in as_completed(futures):
+            case = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as exc:  # the worker died or the task could not run
+                row = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}, "status": "failed",
+                       "success": False, "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan}
+            failures += row["status"] != "ok"
+            atomic_write_text(out / "cases" / f"{row['id']}.json", json.dumps(row))
+            done[row["id"]] = row
+            write_summary(out, list(done.values()))
+            bar.update(1)
+        bar.close()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return failures
+
+
 def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed) -> dict:
     import dataclasses
 
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    from fmus.build import ensure_built
+    from fmus.build import ensure_built, resolve_fmu_dir
 
     cases = list(expand(spec, limit))
     done = finished_rows(out)
     todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]
     atomic_write_text(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
-    from fmus.build import resolve_fmu_dir
 
     fmu_dir = str(resolve_fmu_dir(fmu_dir).resolve())
     if spec.engine == "fmpy":
         ensure_built(fmu_dir)  # once, here: the workers only read them
     spec_dict = dataclasses.asdict(spec)
     start = time.perf_counter()
-    cluster = None
     failures = 0
     if todo:
         work = out / ".work"  # where a LocalCluster's cases extract their FMUs
         work.mkdir(exist_ok=True)
         scratch = tempfile.mkdtemp(prefix="mwmr-dask-")
-        if scheduler:
-            client = Client(scheduler)
-        else:
-            # the dashboard on a free port: dashboard_address=None does not turn it off (dask/distributed#8136),
-            # and a second cluster on the machine would warn that port 8787 is taken
-            # its workers start with SIGINT ignored (a process that starts so keeps it): a Ctrl-C to the terminal's
-            # process group then reaches this process alone, which closes the cluster in order (no worker
-            # traceback, every case's FMUs removed by its own run); dask's scratch space goes with the cluster
-            import dask
-
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
-            try:
-                with dask.config.set({"temporary-directory": scratch}):
-                    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                           processes=True, dashboard_address=":0", local_directory=scratch)
-            finally:
-                if previous is not None:
-                    signal.signal(signal.SIGINT, previous)
-            client = Client(cluster)
         try:
-            # a LocalCluster's workers extract into the sweep's folder (removed below however they end); the
-            # workers of an existing scheduler, maybe on other machines, into their own temporary folder
-            where = None if scheduler else str(work)
-            futures = {client.submit(run_case, spec_dict, c, fmu_dir, where, key=f"case-{c['id']}", pure=False): c
-                       for c in todo}
-            bar = Progress(len(todo), spec.name, "case", progress)
-            for fut in as_completed(futures):
-                case = futures[fut]
-                try:
-                    row = fut.result()
-                except Exception as exc:  # the worker died or the task could not run
-                    row = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}, "status": "failed",
-                           "success": False, "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan}
-                failures += row["status"] != "ok"
-                atomic_write_text(out / "cases" / f"{row['id']}.json", json.dumps(row))
-                done[row["id"]] = row
-                write_summary(out, list(done.values()))
-                bar.update(1)
-            bar.close()
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-            # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
+            failures = _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work,
+                                  scratch)
+        finally:  # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
             shutil.rmtree(work, ignore_errors=True)
             shutil.rmtree(scratch, ignore_errors=True)
     rows = [done[c["id"]] for c in cases if c["id"] in done]

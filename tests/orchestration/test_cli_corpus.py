@@ -124,3 +124,33 @@ def test_a_signal_outside_the_run_exits_128_plus_its_number_without_a_traceback(
     err = capsys.readouterr().err
     assert "interrupted by SIG" in err and "Traceback" not in err
     assert signal.getsignal(signal.SIGTERM) is not cli._raise_terminated  # restored
+
+
+@pytest.mark.parametrize("kind", ["refuses", "silent"])
+def test_a_scheduler_that_refuses_or_never_answers_is_one_line_exit_2(tmp_path, kind):
+    """On 127.0.0.1 only: a port nobody listens on, or a local socket that accepts and stays silent (dask's connect
+    timeout shortened to 2 s for the test): exit 2 naming the address, no traceback."""
+    import socket
+    import subprocess
+    import sys
+    import threading
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text("[sweep]\nname = 'x'\nbase = 'paper'\nsamples = 1\n[vary]\nmass_scale = { uniform = [0.9, 1.1] }\n")
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    port = server.getsockname()[1]
+    accepted = []
+    if kind == "silent":
+        server.listen(4)
+        threading.Thread(target=lambda: accepted.append(server.accept()), daemon=True).start()
+    else:
+        server.close()  # nobody listens on it now
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    address = f"tcp://127.0.0.1:{port}"
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "sweep", str(spec), "--scheduler", address,
+                           "--out", str(tmp_path / "s"), "--quiet"], capture_output=True, text=True, timeout=120,
+                          env=env)
+    server.close()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr[-1500:]
+    assert f"--scheduler {address}" in proc.stderr.strip().splitlines()[-1]
