@@ -318,22 +318,25 @@ def all_figures(runs, f, all_followers=None):
     return out
 
 
+def save_png(fig, path: Path, dpi: int = DPI) -> Path:
+    """Save ``fig`` as PNG atomically (a temporary name renamed into place; none left if saving fails) and close it."""
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+    return path
+
+
 def save_figures(makers, out_dir: Path | str) -> list[Path]:
-    """Make, save (PNG, atomically: a temporary name renamed into place) and close each figure in turn."""
+    """Make, save (PNG, atomically) and close each figure in turn."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, make in makers:
-        path = out / f"{name}.png"
-        tmp = out / f".{name}.tmp.png"
-        fig = make()
-        try:
-            fig.savefig(tmp, dpi=DPI)
-        finally:
-            plt.close(fig)
-        tmp.replace(path)
-        paths.append(path)
-    return paths
+    return [save_png(make(), out / f"{name}.png") for name, make in makers]
 
 
 def write_figures(runs, f, out_dir: Path | str, all_followers=None) -> list[Path]:

@@ -11,12 +11,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .figures import save_png  # noqa: E402
+
 #: Metrics shown as distributions (summed over the four wheels where per wheel).
 METRICS = (("IAVE", "sum of IAVE over wheels"), ("ISAE", "sum of ISAE over wheels"),
            ("formation_error_final_m", "final formation error [m]"), ("tau_max_abs", "max commanded |tau| [N m]"))
 #: Bins of the success-rate plots of real quantities.
 BINS = 8
-DPI = 110
 
 
 def _value(row: dict, metric: str) -> float:
@@ -50,10 +51,7 @@ def write_sweep_figures(spec, rows: list[dict], out: Path | str) -> list[Path]:
         ax.set_title(label, fontsize=9)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"{spec.name}: metric distributions per controller ({len(rows)} cases)")
-    p = out / "metric_distributions.png"
-    fig.savefig(p, dpi=DPI)
-    plt.close(fig)
-    paths.append(p)
+    paths.append(save_png(fig, out / "metric_distributions.png"))
     varied = [q for q in (*spec.grid, *spec.random) if q != "controller"]
     for q in varied:
         fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
@@ -77,8 +75,5 @@ def write_sweep_figures(spec, rows: list[dict], out: Path | str) -> list[Path]:
         ax.set_title(f"success rate against {q}")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-        p = out / f"success_rate_{q}.png"
-        fig.savefig(p, dpi=DPI)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(save_png(fig, out / f"success_rate_{q}.png"))
     return paths
