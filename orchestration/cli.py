@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import os
 import signal
 import sys
@@ -204,9 +205,10 @@ def _export_ssp(args) -> int:
     except ValueError as exc:
         print(f"mwmr export-ssp: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # the archive could not be written (a full disk, say): the old one, if any, is intact
+    except OSError as exc:  # the archive could not be written: the old one, if any, is intact
         print(f"mwmr export-ssp: {args.out} not written: {exc.strerror or exc}", file=sys.stderr)
-        return 1
+        # a full disk or an I/O error is the run's failure (1); a path that cannot be one is the user's (2)
+        return 1 if exc.errno in (errno.ENOSPC, errno.EIO, errno.EDQUOT) else 2
     return 0
 
 

@@ -99,6 +99,26 @@ class FMUArchive:
             raise FMUArchiveError(f"{self.path}: not a usable FMU ({type(exc).__name__}: {exc}); delete it to have "
                                   f"it rebuilt, or rebuild with 'mwmr build-fmus --out {self.path.parent}'") from None
         self.variables = {v.name: v for v in self.md.modelVariables}
+        self._check_binary()
+
+    #: What a shared library for this platform starts with (ELF), and where an FMU keeps it.
+    _BINARY_MAGIC, _PLATFORM = b"\x7fELF", "linux64"
+
+    def _check_binary(self) -> None:
+        """The FMU's binary for this platform is there and is a shared library (before anything runs: a missing
+        or garbage binary is the archive's fault, named, not a run that fails inside FMPy)."""
+        ident = self.md.coSimulation.modelIdentifier if self.md.coSimulation else None
+        binary = Path(self.unzip_dir) / "binaries" / self._PLATFORM / f"{ident}.so"
+        try:
+            with open(binary, "rb") as fh:
+                ok = fh.read(4) == self._BINARY_MAGIC
+        except OSError:
+            ok = False
+        if not ok:
+            self.cleanup()
+            raise FMUArchiveError(f"{self.path}: binaries/{self._PLATFORM}/{ident}.so is missing or not a shared "
+                                  f"library; delete the FMU to have it rebuilt, or rebuild with "
+                                  f"'mwmr build-fmus --out {self.path.parent}'")
 
     def cleanup(self) -> None:
         if self.unzip_dir is not None:

@@ -55,6 +55,8 @@ def _corpus(d):
         (["plot", str(d / "run1")], "run1"),
         (["plot", str(d / "header-only")], "header-only"),
         (["build-fmus", "--out", str(d / "afile")], "afile"),
+        (["export-ssp", "paper", "--out", str(d / "afile" / "x.ssp")], "x.ssp"),
+        (["export-ssp", "paper", "--out", str(d)], "not written"),
         (["sweep", str(d / "spec.toml"), "--workers", "0", "--out", str(d / "s1"), "--quiet"], "--workers 0"),
         (["sweep", str(d / "spec.toml"), "--limit", "0", "--out", str(d / "s2"), "--quiet"], "--limit 0"),
         (["sweep", str(d / "notacase.toml"), "--out", str(d / "s3"), "--quiet"], "mass_scale"),
@@ -154,3 +156,28 @@ def test_a_scheduler_that_refuses_or_never_answers_is_one_line_exit_2(tmp_path, 
     server.close()
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr[-1500:]
     assert f"--scheduler {address}" in proc.stderr.strip().splitlines()[-1]
+
+
+def test_an_fmu_whose_binary_is_garbage_is_named_before_anything_runs(tmp_path, fmu_paths, monkeypatch, capsys):
+    """A valid archive with a garbage binary: exit 2 naming the FMU and the binary (it used to fail inside FMPy,
+    in a run), and no extracted folder left."""
+    import shutil
+    import tempfile
+    import zipfile
+
+    fmus = tmp_path / "fmus"
+    shutil.copytree(next(iter(fmu_paths.values())).parent, fmus)
+    src = fmus / "MecanumPlant.fmu"
+    with zipfile.ZipFile(src) as z:
+        items = [(i, z.read(i.filename)) for i in z.infolist()]
+    with zipfile.ZipFile(src, "w") as z:
+        for info, data in items:
+            z.writestr(info, b"garbage, not an ELF" if info.filename.startswith("binaries/") else data)
+    work = tmp_path / "tmp"
+    work.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(work))
+    monkeypatch.setenv("MWMR_FMU_DIR", str(fmus))
+    code = cli.main(["run", "paper", "--stop-time", "0.1", "--quiet", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "MecanumPlant.fmu: binaries/linux64/MecanumPlant.so is missing or not a shared library" in err
+    assert list(work.iterdir()) == []
