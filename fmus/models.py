@@ -27,6 +27,10 @@ from . import FMU_NAMES
 from .variables import INTEGER_SIGNALS, SIGNALS, element_units
 
 
+class StepError(ValueError):
+    """A communication step the model cannot take with these parameters (:meth:`Model.check`)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class ParamVar:
     """One FMU parameter: element ``index`` (or the whole scalar) of field ``field`` of group ``group``."""
@@ -144,8 +148,13 @@ class Model:
     def check(self, values: dict[str, Any], step: float) -> None:
         """The rules that relate the parameters ``values`` to a communication ``step`` (the block's
         ``check_step``: the MPC's Ts / h, the plant's stability limit, the controller's sub-step bound), before
-        anything runs; a ValueError says which.  A bad parameter raises ParameterError naming it."""
-        self.block_from_values(values).check_step(step)
+        anything runs: a :class:`StepError` says which.  Parameters the block cannot be made from raise their own
+        ValueError (ParameterError naming the variable; a QP back end whose package is missing)."""
+        block = self.block_from_values(values)
+        try:
+            block.check_step(step)
+        except ValueError as exc:
+            raise StepError(str(exc)) from None
 
     def block_from_values(self, values: dict[str, Any]) -> Block:
         """The block for FMU parameter ``values`` by name (defaults for the others): the adapter and the

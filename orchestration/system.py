@@ -202,6 +202,7 @@ def _fail(system: System, entry: str, what: str) -> None:
 def validate(system: System) -> None:
     """Check names, parameters (name and type), steps, connections (existence, direction, units)."""
     from fmus import FMU_NAMES
+    from fmus.models import StepError
     from fmus.models import model as fmu_model
 
     if system.coupling not in COUPLINGS:
@@ -260,8 +261,10 @@ def validate(system: System) -> None:
             _fail(system, f"{entry}.step", f"{step!r} is not a whole multiple of the base step {system.step!r}")
         try:  # the model's own rules on its step (the MPC's sampling period, stability, bounded sub-steps)
             fmu_model(c.fmu).check(c.parameters, step)
-        except ValueError as exc:
+        except StepError as exc:
             _fail(system, f"{entry}.step", f"{step!r} s: {exc}")
+        except ValueError as exc:  # the block cannot be made (a QP back end whose package is missing, say)
+            _fail(system, f"{entry}.parameters", str(exc))
     if system.order is not None:
         if sorted(system.order) != sorted(names):
             _fail(system, "system.order", f"{system.order!r} must list every component once")
