@@ -39,6 +39,16 @@ WRITER_STALL_S = 30.0
 WRITER_POLL_S = 0.05
 
 
+def cut_to_complete_rows(path: Path) -> int:
+    """Cut the CSV file ``path`` after its last complete line; the number of complete rows after its header (0
+    for an empty file or a header alone)."""
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1
+    with open(path, "rb+") as cut:
+        cut.truncate(end)
+    return max(data[:end].count(b"\n") - 1, 0)
+
+
 class WriterError(RuntimeError):
     """The CSV writer process failed (the message says how)."""
 
@@ -76,9 +86,7 @@ class CSVWriter:
     def write(self, rows: np.ndarray) -> None:
         try:
             self._send(memoryview(np.ascontiguousarray(rows, dtype="<f8").tobytes()))
-        except WriterError:
-            raise
-        except (BrokenPipeError, OSError) as exc:
+        except OSError as exc:  # BrokenPipeError: the writer is gone
             raise WriterError(f"the writer of {self.path} stopped: {self._error() or exc}") from None
 
     def _error(self) -> str:
@@ -100,14 +108,6 @@ class CSVWriter:
         if self.proc.wait() != 0:
             raise WriterError(f"the writer of {self.path} failed (exit {self.proc.returncode}): {err.strip()}")
         os.replace(self.tmp, self.path)
-
-    def abandon(self) -> None:
-        """Stop the writer and remove its temporary file."""
-        try:
-            self.proc.kill()
-            self.proc.wait()
-        finally:
-            self.tmp.unlink(missing_ok=True)
 
 
 class Record:
@@ -190,9 +190,7 @@ class Record:
             try:
                 writer.close()
             except WriterError as exc:
-                self.writer = writer
-                self._take_over(exc)
-                self.writer = None
+                self._take_over(writer, exc)
             else:
                 self.committed = True
         if self._inproc is not None:
@@ -214,11 +212,7 @@ class Record:
         space), so that the partial result stays readable, and keep the error for :meth:`close`."""
         rows = 0
         try:
-            data = tmp.read_bytes()
-            end = data.rfind(b"\n") + 1
-            with open(tmp, "rb+") as cut:
-                cut.truncate(end)
-            rows = max(data[:end].count(b"\n") - 1, 0)
+            rows = cut_to_complete_rows(tmp)
             os.replace(tmp, path)
         except OSError:
             tmp.unlink(missing_ok=True)
@@ -243,7 +237,8 @@ class Record:
         try:
             self.writer.write(rows)
         except WriterError as exc:
-            self._take_over(exc, rows)
+            writer, self.writer = self.writer, None
+            self._take_over(writer, exc, rows)
             return
         self._sent.append(rows.copy())
         self._sent_rows += len(rows)
@@ -251,11 +246,10 @@ class Record:
         while len(self._sent) > 1 and self._sent_kept - len(self._sent[0]) >= RESEND_ROWS:
             self._sent_kept -= len(self._sent.popleft())
 
-    def _take_over(self, exc: WriterError, pending: np.ndarray | None = None) -> None:
+    def _take_over(self, writer: CSVWriter, exc: WriterError, pending: np.ndarray | None = None) -> None:
         """The writer failed: keep the complete lines it wrote, write the rows it had not (kept since they were
         sent) and ``pending``, then write every later row in-process; if the rows it lost are no longer kept,
         drop the file and keep the error (the run goes on in memory and ends ``failed``)."""
-        writer, self.writer = self.writer, None
         try:
             writer.proc.kill()
         except OSError:
@@ -263,20 +257,11 @@ class Record:
         writer.proc.wait()
         first_kept = self._sent_rows - self._sent_kept  # index of the first row still kept
         try:
-            try:
-                data = writer.tmp.read_bytes()
-            except FileNotFoundError:  # it died before it made the file
-                data = b""
-            end = data.rfind(b"\n") + 1
-            if end == 0:  # not even the header: start the file again
+            if not writer.tmp.exists() or b"\n" not in writer.tmp.read_bytes():  # not even the header: start again
                 writer.tmp.write_text(writer.header_line, newline="")
-                end = len(writer.header_line.encode())
-            done = data[:end].count(b"\n") - 1 if data[:end] else 0  # complete rows after the header
+            done = cut_to_complete_rows(writer.tmp)
             if done < first_kept:
                 raise WriterError(f"{exc}; {self._sent_rows - done} rows it had not written are no longer kept")
-            if data:
-                with open(writer.tmp, "rb+") as cut:
-                    cut.truncate(end)
             fh = open(writer.tmp, "a", newline="")
             rows = np.concatenate(list(self._sent)) if self._sent else np.empty((0, 1 + len(self.columns)))
             fh.write(format_rows(rows[done - first_kept:]))
