@@ -24,6 +24,12 @@ class Runtime:
     inputs: list[str]
     outputs: list[str]
 
+    def __init__(self):
+        #: what the component reported while stepping (a failed QP's reason, say): the first :data:`MAX_NOTES`
+        #: as (t, text), and how many in all
+        self.notes: list[tuple[float, str]] = []
+        self.n_notes = 0
+
     def initialize(self, t0: float) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
@@ -32,6 +38,16 @@ class Runtime:
 
     def close(self) -> None:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def note(self, t: float, text: str) -> None:
+        """Keep ``text``, reported while stepping at ``t`` (see ``notes``)."""
+        self.n_notes += 1
+        if len(self.notes) < MAX_NOTES:
+            self.notes.append((t, text))
+
+
+#: Notes kept per component.
+MAX_NOTES = 100
 
 
 class ComponentEngine(Engine):
@@ -112,9 +128,9 @@ class ComponentEngine(Engine):
     def warnings(self) -> dict:
         """What the components reported while stepping (the block's notes; an FMU's logged warnings): how many,
         and the first :data:`WARNINGS_KEPT` by time with the component."""
-        first = sorted(((t, rt.name, text) for rt in self.runtimes for t, text in getattr(rt, "notes", [])),
+        first = sorted(((t, rt.name, text) for rt in self.runtimes for t, text in rt.notes),
                        key=lambda w: w[0])[:WARNINGS_KEPT]
-        return {"count": sum(getattr(rt, "n_notes", 0) for rt in self.runtimes),
+        return {"count": sum(rt.n_notes for rt in self.runtimes),
                 "first": [{"time": t, "component": name, "message": text} for t, name, text in first]}
 
     def close(self) -> None:

@@ -16,6 +16,7 @@ class DirectRuntime(Runtime):
     def __init__(self, component, options: dict):
         from fmus.models import model
 
+        super().__init__()
         self.name = component.name
         self.model = model(component.fmu)
         self.inputs = list(self.model.block.inputs)
@@ -23,9 +24,6 @@ class DirectRuntime(Runtime):
         self.parameters = dict(component.parameters)
         self.block = None
         self.state = None
-        #: the notes the block's steps returned (a failed QP's reason, say): (t, note), the first ones, and how many
-        self.notes: list[tuple[float, str]] = []
-        self.n_notes = 0
 
     def initialize(self, t0: float) -> np.ndarray:
         try:
@@ -42,18 +40,12 @@ class DirectRuntime(Runtime):
             self.state, out, note = self._step(t, self.state, inputs.tolist(), h)
         except Exception as exc:
             raise StepFailure(self.name, "step", t, str(exc)) from None
-        if note is not None:
-            self.n_notes += 1
-            if len(self.notes) < MAX_NOTES:
-                self.notes.append((t, note))
+        if note is not None:  # the block's diagnostic (a failed QP's reason, say)
+            self.note(t, note)
         return np.array(out)
 
     def close(self) -> None:
         pass
-
-
-#: Notes kept per component.
-MAX_NOTES = 100
 
 
 def engine(system, fmu_dir=None, archives=None, zero_initial_inputs: bool = False, workdir=None) -> ComponentEngine:

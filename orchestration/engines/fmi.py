@@ -10,13 +10,13 @@ import numpy as np
 from ..fmu import ComponentError, FMUArchive, FMUComponent
 from .base import StepFailure
 from .components import ComponentEngine, Runtime
-from .direct import MAX_NOTES
 
 
 class FMPyRuntime(Runtime):
     """A component as an FMU instance."""
 
     def __init__(self, component, options: dict):
+        super().__init__()
         archive = options["archives"][component.fmu]
         self.name = component.name
         self.c = FMUComponent(archive, component.name)
@@ -34,10 +34,6 @@ class FMPyRuntime(Runtime):
         self.order = None if np.array_equal(order, np.arange(len(order))) else order
         self.parameters = dict(component.parameters)
         self.initialized = False
-        #: the warnings the FMU logged while stepping (a failed QP's reason, say): (t, message), the first ones,
-        #: and how many
-        self.notes: list[tuple[float, str]] = []
-        self.n_notes = 0
 
     def _failure(self, call: str, exc: Exception) -> StepFailure:
         if isinstance(exc, ComponentError):
@@ -81,10 +77,8 @@ class FMPyRuntime(Runtime):
     def _note(self, t: float, seen: int) -> None:
         new = self.c.messages[max(len(self.c.messages) - (self.c._n_logged - seen), 0):]
         for m in new:
-            if m.startswith("[WARNING]"):
-                self.n_notes += 1
-                if len(self.notes) < MAX_NOTES:
-                    self.notes.append((t, m[len("[WARNING] "):]))
+            if m.startswith("[WARNING]"):  # the FMU's warnings (a failed QP's reason, say)
+                self.note(t, m[len("[WARNING] "):])
 
     def close(self) -> None:
         try:
