@@ -8,7 +8,6 @@ import errno
 import os
 import signal
 import sys
-import threading
 from pathlib import Path
 
 
@@ -419,17 +418,19 @@ def _raise_terminated(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
+    from .interrupt import exit_code, in_main_thread
+
     previous = signal.getsignal(signal.SIGTERM)
-    if threading.current_thread() is threading.main_thread():
+    if in_main_thread():
         signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         return args.func(args)
     except KeyboardInterrupt:  # SIGINT outside a run: what was being done is cleaned up; nothing half-written
         print("mwmr: interrupted by SIGINT", file=sys.stderr)
-        return 128 + signal.SIGINT
+        return exit_code(signal.SIGINT)
     except _Terminated as exc:
         print(f"mwmr: interrupted by {signal.Signals(exc.signum).name}", file=sys.stderr)
-        return 128 + exc.signum
+        return exit_code(exc.signum)
     except BrokenPipeError:
         # the reader of stdout is gone: no traceback, and none at exit when Python flushes stdout again
         with contextlib.suppress(OSError):
@@ -437,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
             os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     finally:
-        if threading.current_thread() is threading.main_thread():
+        if in_main_thread():
             signal.signal(signal.SIGTERM, previous)
 
 

@@ -22,6 +22,11 @@ def pending() -> int | None:
     return _received[0] if _received else None
 
 
+def in_main_thread() -> bool:
+    """Whether signal handlers can be installed here (Python allows it in the main thread only)."""
+    return threading.current_thread() is threading.main_thread()
+
+
 def exit_code(signum: int) -> int:
     """The shell's exit status of a process ended by ``signum``: 128 + its number."""
     return 128 + int(signum)
@@ -36,7 +41,7 @@ def _handler(signum, frame) -> None:
 def stop_on_signals():
     """Turn SIGINT and SIGTERM into a stop request for the duration of the block (a no-op outside the main
     thread, where Python cannot install signal handlers)."""
-    if threading.current_thread() is not threading.main_thread():
+    if not in_main_thread():
         yield
         return
     _received.clear()

@@ -116,6 +116,20 @@ class ForeignFiles(OutputFolderError):
 
 
 @contextlib.contextmanager
+def locked(folder: Path, name: str = LOCK_NAME):
+    """Hold the lock ``folder/name`` while the block runs (FolderInUse if another live process holds it); the
+    lock file is removed at the end."""
+    lock = folder / name
+    fd = _take_lock(folder, lock)
+    try:
+        yield folder
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            lock.unlink()  # (while still locked: a claim that opened it meanwhile sees another inode and retries)
+        os.close(fd)
+
+
+@contextlib.contextmanager
 def claim(folder: Path | str, owned=None, manifest: str = "run.json"):
     """Check ``folder``, hold its lock while the block runs (FolderInUse if another live run holds it), and
     remove what the previous run there recorded as its own (``manifest``'s ``files``); ForeignFiles if entries
@@ -124,15 +138,9 @@ def claim(folder: Path | str, owned=None, manifest: str = "run.json"):
 
     owned = RUN_FILES if owned is None else tuple(owned)
     folder = check(Path(folder))
-    lock = folder / LOCK_NAME
-    fd = _take_lock(folder, lock)
-    try:
+    with locked(folder):
         foreign = foreign_files(folder, owned, manifest)
         if foreign:
             raise ForeignFiles(folder, foreign, manifest)
         clear_run(folder, (manifest, *owned))
         yield folder
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            lock.unlink()  # (while still locked: a claim that opened it meanwhile sees another inode and retries)
-        os.close(fd)

@@ -45,6 +45,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from .interrupt import in_main_thread
 from .outdir import atomic_write_text
 from .progress import Progress
 
@@ -357,12 +358,6 @@ def _connect(client_cls, address: str):
 CONNECT_GRACE_S = 5.0
 
 
-def _main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
-
-
 def case_count(spec: SweepSpec) -> int:
     """How many cases the spec makes (samples x the grid's combinations), computed without making them."""
     return spec.samples * math.prod(len(v) for v in spec.grid.values())
@@ -404,7 +399,7 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     import dataclasses
 
     try:
-        import dask.distributed  # noqa: F401 - only whether it is there: _sweep_locked uses it
+        import dask.distributed  # noqa: F401 - only whether it is there: _run_cases uses it
     except ImportError as exc:
         raise SpecError(f"mwmr sweep needs dask.distributed: pip install \".[sweep]\" ({exc})") from None
 
@@ -416,14 +411,10 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
         raise SpecError(f"the spec makes {total:,} cases, more than {MAX_CASES:,}: give --limit N to run the first N "
                         f"(or make fewer samples or grid points)")
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    from .outdir import _take_lock
+    from .outdir import locked
 
-    lock_fd = _take_lock(out, out / SWEEP_LOCK)  # one sweep per folder (FolderInUse names the other one)
-    try:
+    with locked(out, SWEEP_LOCK):  # one sweep per folder (FolderInUse names the other one)
         return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed)
-    finally:
-        (out / SWEEP_LOCK).unlink(missing_ok=True)
-        os.close(lock_fd)
 
 
 def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work, scratch) -> int:
@@ -443,7 +434,7 @@ def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, pr
         # traceback, every case's FMUs removed by its own run); dask's scratch space goes with the cluster
         import dask
 
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread() else None
         try:
             with dask.config.set({"temporary-directory": scratch}):
                 cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
