@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .csvwriter import format_rows
 from .engines.fmi import FMPyEngine, FMPyRuntime
 from .fmu import FMUArchive, FMUComponent
 from .outdir import atomic_write_text
@@ -80,10 +81,9 @@ def capture(fmu_dir, system=None) -> dict:
         engine.close()
 
 
-def _csv(path: Path, names: list[str], rows) -> None:
-    lines = [",".join(["time", *names])]
-    lines += [",".join(repr(float(x)) for x in row) for row in rows]
-    atomic_write_text(path, "\n".join(lines) + "\n")
+def _csv(path: Path, names: list[str], rows: np.ndarray) -> None:
+    """A CSV of float rows, formatted as results.csv is (every value the shortest exact text)."""
+    atomic_write_text(path, ",".join(["time", *names]) + "\n" + format_rows(np.asarray(rows, dtype=float)))
 
 
 def replay(archive: FMUArchive, inputs: list[str], rows: np.ndarray, h: float, outputs: list[str]) -> np.ndarray:

@@ -101,24 +101,25 @@ class FMUArchive:
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._check_binary()
 
-    #: What a shared library for this platform starts with (ELF), and where an FMU keeps it.
-    _BINARY_MAGIC, _PLATFORM = b"\x7fELF", "linux64"
+    #: What a shared library for this platform starts with (ELF).
+    _BINARY_MAGIC = b"\x7fELF"
 
     def _check_binary(self) -> None:
         """The FMU's binary for this platform is there and is a shared library (before anything runs: a missing
         or garbage binary is the archive's fault, named, not a run that fails inside FMPy)."""
+        from fmus.native import LINUX_BINARY
+
         ident = self.md.coSimulation.modelIdentifier if self.md.coSimulation else None
-        binary = Path(self.unzip_dir) / "binaries" / self._PLATFORM / f"{ident}.so"
+        relative = LINUX_BINARY.format(model=ident)
         try:
-            with open(binary, "rb") as fh:
+            with open(Path(self.unzip_dir) / relative, "rb") as fh:
                 ok = fh.read(4) == self._BINARY_MAGIC
         except OSError:
             ok = False
         if not ok:
             self.cleanup()
-            raise FMUArchiveError(f"{self.path}: binaries/{self._PLATFORM}/{ident}.so is missing or not a shared "
-                                  f"library; delete the FMU to have it rebuilt, or rebuild with "
-                                  f"'mwmr build-fmus --out {self.path.parent}'")
+            raise FMUArchiveError(f"{self.path}: {relative} is missing or not a shared library; delete the FMU to "
+                                  f"have it rebuilt, or rebuild with 'mwmr build-fmus --out {self.path.parent}'")
 
     def cleanup(self) -> None:
         if self.unzip_dir is not None:
@@ -239,9 +240,9 @@ class FMUComponent:
         this FMU (the ones ``FMU2Slave`` calls, with their argument types) called without FMPy's
         per-call wrapper.  Statuses are checked exactly as in :meth:`_call`.  ``int_vrs``: Integer outputs,
         read after the Real ones."""
-        from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
-
         from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_void_p
+
+        from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
 
         dll = self.slave.dll
         # the four functions without argtypes, called with arguments that are ctypes objects already (made here

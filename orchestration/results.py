@@ -292,7 +292,7 @@ RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 
 
 #: The temporary names under which a run writes its files (``.results.csv.<pid>.tmp`` ...): a killed run leaves them.
-TEMPORARY = tuple(f".{n}.*.tmp" for n in ("results.csv", "run.json", "metrics.json"))
+TEMPORARY = tuple(f".{n}.*.tmp" for n in RUN_FILES if n != "figures")  # (figures/ goes whole)
 
 
 def _recorded_files(manifest: Path) -> list[str] | None:
