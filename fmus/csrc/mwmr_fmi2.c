@@ -20,6 +20,7 @@
  * Log messages go to the host's logger at once and are not kept; warnings and errors always reach it (2.1.5:
  * "function logger was called"), other messages only while logging is on for their category.
  */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -370,13 +371,20 @@ static PyObj *call_method(instance *c, const char *method, PyObj *a, PyObj *b, P
     return r;
 }
 
+/* The inputs as a new Python list of floats, in value-reference order (NULL with an exception). */
+static PyObj *input_list(instance *c) {
+    const mwmr_pyapi *py = c->py;
+    PyObj *values = py->PyList_New(n_inputs_);
+    for (int i = 0; values && i < n_inputs_; i++)
+        py->PyList_SetItem(values, i, py->PyFloat_FromDouble(c->reals[inputs_[i]]));
+    return values;
+}
+
 /* Hand the inputs set since the last hand-over to the slave (set_real with every input). */
 static int push_inputs(instance *c) {
     const mwmr_pyapi *py = c->py;
     if (!c->inputs_dirty || !n_inputs_) return 0;
-    PyObj *values = py->PyList_New(n_inputs_);
-    for (int i = 0; values && i < n_inputs_; i++)
-        py->PyList_SetItem(values, i, py->PyFloat_FromDouble(c->reals[inputs_[i]]));
+    PyObj *values = input_list(c);
     PyObj *r = values ? py->PyObject_CallFunctionObjArgs(c->set_real, c->input_vrs, values, NULL) : NULL;
     if (values) py->Py_DecRef(values);
     if (!r) return -1;
@@ -423,31 +431,35 @@ static fmi2Status check_outputs(instance *c, const char *fn) {
     return fmi2OK;
 }
 
+/* Take the output list ``r`` (a new reference, released here) that the slave's ``source`` returned into the Real
+ * (``integer`` 0) or Integer caches. */
+static fmi2Status take_outputs(instance *c, const char *fn, const char *source, PyObj *r, int integer) {
+    const mwmr_pyapi *py = c->py;
+    if (!r) return py_failed(c, fn);
+    int n = integer ? n_int_outputs_ : n_real_outputs_;
+    int bad = integer ? read_numbers(c, r, int_outputs_, n, NULL, c->integers)
+                      : read_numbers(c, r, real_outputs_, n, c->reals, NULL);
+    py->Py_DecRef(r);
+    if (!bad) return fmi2OK;
+    if (py->PyErr_Occurred()) return py_failed(c, fn);
+    logf_(c, fmi2Error, "%s: the FMU's %s returned no list of %d outputs", fn, source, n);
+    return fmi2Error;
+}
+
+static fmi2Status fetch_int_outputs(instance *c, const char *fn) {
+    if (!n_int_outputs_) return fmi2OK;
+    return take_outputs(c, fn, "get_integer",
+                        c->py->PyObject_CallFunctionObjArgs(c->get_integer, c->int_output_vrs, NULL), 1);
+}
+
 /* Fetch every output from the slave into the caches and check that each Real one is finite. */
 static fmi2Status fetch_outputs(instance *c, const char *fn) {
-    const mwmr_pyapi *py = c->py;
-    if (n_real_outputs_) {
-        PyObj *r = py->PyObject_CallFunctionObjArgs(c->get_real, c->real_output_vrs, NULL);
-        if (!r) return py_failed(c, fn);
-        int bad = read_numbers(c, r, real_outputs_, n_real_outputs_, c->reals, NULL);
-        py->Py_DecRef(r);
-        if (bad) {
-            if (py->PyErr_Occurred()) return py_failed(c, fn);
-            logf_(c, fmi2Error, "%s: the FMU's get_real returned no list of %d outputs", fn, n_real_outputs_);
-            return fmi2Error;
-        }
-    }
-    if (n_int_outputs_) {
-        PyObj *r = py->PyObject_CallFunctionObjArgs(c->get_integer, c->int_output_vrs, NULL);
-        if (!r) return py_failed(c, fn);
-        int bad = read_numbers(c, r, int_outputs_, n_int_outputs_, NULL, c->integers);
-        py->Py_DecRef(r);
-        if (bad) {
-            if (py->PyErr_Occurred()) return py_failed(c, fn);
-            logf_(c, fmi2Error, "%s: the FMU's get_integer returned no list of %d outputs", fn, n_int_outputs_);
-            return fmi2Error;
-        }
-    }
+    fmi2Status s = fmi2OK;
+    if (n_real_outputs_)
+        s = take_outputs(c, fn, "get_real", c->py->PyObject_CallFunctionObjArgs(c->get_real, c->real_output_vrs, NULL),
+                         0);
+    if (s == fmi2OK) s = fetch_int_outputs(c, fn);
+    if (s != fmi2OK) return s;
     c->outputs_valid = 1;
     return check_outputs(c, fn);
 }
@@ -1547,9 +1559,7 @@ static fmi2Status fast_step(instance *c, double t, double h, PyObj *tt, PyObj *h
     const mwmr_pyapi *py = c->py;
     PyObj *values = py->None;
     if (c->inputs_dirty && n_inputs_) {
-        values = py->PyList_New(n_inputs_);
-        for (int i = 0; values && i < n_inputs_; i++)
-            py->PyList_SetItem(values, i, py->PyFloat_FromDouble(c->reals[inputs_[i]]));
+        values = input_list(c);
         if (!values) {
             c->state = S_ERROR;
             return py_failed(c, "fmi2DoStep");
@@ -1565,7 +1575,6 @@ static fmi2Status fast_step(instance *c, double t, double h, PyObj *tt, PyObj *h
         return py_failed(c, "fmi2DoStep");
     }
     drain(c);
-    fmi2Status s = fmi2OK;
     mwmr_ssize n = py->PyList_Size(r);
     if (n < 0) { /* not a list: False, the step refused (logged) */
         py->PyErr_Clear();
@@ -1579,21 +1588,12 @@ static fmi2Status fast_step(instance *c, double t, double h, PyObj *tt, PyObj *h
         c->last_time = t;
         return fmi2Discard;
     }
-    int bad = read_numbers(c, r, real_outputs_, n_real_outputs_, c->reals, NULL);
-    py->Py_DecRef(r);
-    if (bad) {
-        c->state = S_ERROR;
-        if (py->PyErr_Occurred()) return py_failed(c, "fmi2DoStep");
-        logf_(c, fmi2Error, "fmi2DoStep: the FMU's _fmi_step returned no list of %d outputs", n_real_outputs_);
-        return fmi2Error;
+    fmi2Status s = take_outputs(c, "fmi2DoStep", "_fmi_step", r, 0);
+    if (s == fmi2OK) s = fetch_int_outputs(c, "fmi2DoStep");
+    if (s == fmi2OK) {
+        c->outputs_valid = 1;
+        s = check_outputs(c, "fmi2DoStep");
     }
-    if (n_int_outputs_) {
-        PyObj *ints = py->PyObject_CallFunctionObjArgs(c->get_integer, c->int_output_vrs, NULL);
-        if (!ints || read_numbers(c, ints, int_outputs_, n_int_outputs_, NULL, c->integers)) s = py_failed(c, "fmi2DoStep");
-        if (ints) py->Py_DecRef(ints);
-    }
-    c->outputs_valid = 1;
-    if (s == fmi2OK) s = check_outputs(c, "fmi2DoStep");
     if (s == fmi2OK)
         c->t_next = c->last_time = t + h;
     else
@@ -1609,7 +1609,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
                             "and the step positive", t, h);
         return fmi2Error;
     }
-    double tol = MWMR_TIME_TOLERANCE * fmax(h, fabs(c->t_next) * 2.220446049250313e-16);
+    double tol = MWMR_TIME_TOLERANCE * fmax(h, fabs(c->t_next) * DBL_EPSILON);
     if (fabs(t - c->t_next) > tol) {
         logf_(c, fmi2Error, "fmi2DoStep: currentCommunicationPoint %.17g does not continue the last communication "
                             "point %.17g (a step from the start time, the end of the previous step, or the time of "
