@@ -50,7 +50,7 @@ class Plant(Block):
         self._J = rows(jacobian(self.robot))
         self._J_M_inv_H = self._J + self._M_inv_H
         # the step rule: the wheel modes of (29) decay at the rates lambda * eig(M^-1); a sub-step beyond the
-        # method's stability interval for the fastest would let them grow (refused by update)
+        # method's stability interval for the fastest would let them grow (refused by check_step)
         self.fastest_rate = float(self.robot.lam * np.linalg.eigvalsh(M_inv).max())
         self.max_substep = stable_step(self.fastest_rate, self.params.method)
 
