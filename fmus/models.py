@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
 from mwmr_blocks.block import Block
 from mwmr_blocks.controllers import WheelController as WheelControllerBlock
@@ -22,6 +22,7 @@ from mwmr_blocks.params import (ControllerParams, DisturbanceParams, ESOASMCPara
                                 MPCParams, ParameterError, Params, PlantParams, RATSMCParams, RobotParams,
                                 SMCParams, range_text)
 from mwmr_blocks.plant import Plant
+from mwmr_blocks.qp import BACKENDS as QP_BACKENDS
 
 from . import FMU_NAMES
 from .variables import INTEGER_SIGNALS, SIGNALS, element_units
@@ -109,10 +110,15 @@ def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str,
         try:
             out[g.key] = g.cls(**kwargs[g.key])
         except ParameterError as exc:
-            names = [p.name for p in pvars if p.group == g.key and p.field == exc.field
-                     and (exc.index is None or p.index == exc.index)]
-            raise ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value, exc.index) from None
+            raise named_error(pvars, g.key, exc) from None
     return out
+
+
+def named_error(pvars: list[ParamVar], group: str, exc: ParameterError) -> ParameterError:
+    """``exc`` (a dataclass field's error) with the FMU variable(s) of that field in group ``group`` named."""
+    names = [p.name for p in pvars if p.group == group and p.field == exc.field
+             and (exc.index is None or p.index == exc.index)]
+    return ParameterError(f"parameter {', '.join(names)}: {exc}", exc.field, exc.value, exc.index)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,6 +150,42 @@ class Model:
     input_start: Callable[[], dict[str, float]] = dict
     #: how the FMU is wired into a formation (its documentation page says it)
     connect: str = ""
+
+    def params(self, values: dict[str, Any]) -> dict[str, Params]:
+        """FMU parameter values by name -> the validated dataclasses, one per group key (``"robot"``, ``"mpc"``,
+        ...); names not given take their defaults.  A bad value raises ParameterError naming the variable."""
+        return group_params(self.groups, values)
+
+    def values(self, params: dict[str, Params], keep: Iterable[str] = ()) -> dict[str, Any]:
+        """The dataclasses -> FMU parameter values by name (the inverse of :meth:`params`): every parameter whose
+        value differs from its default, and every one named in ``keep`` (a component's explicit values stay
+        explicit).  Groups not in ``params`` keep their defaults."""
+        keep = set(keep)
+        out: dict[str, Any] = {}
+        for p in parameter_vars(self.groups):
+            group = params.get(p.group)
+            if group is None:
+                value = p.default  # an element's default, for a vector
+            else:
+                value = getattr(group, p.field)
+                value = value if p.index is None else value[p.index]
+            if p.kind == "integer":
+                value = int(value)
+            if p.name in keep or value != p.default:
+                out[p.name] = value
+        return out
+
+    def replace(self, values: dict[str, Any], group: str, **changes: Any) -> dict[str, Any]:
+        """FMU parameter ``values`` with fields of one group replaced (``replace(v, "robot", m=330.0)``), through
+        the dataclass (validated by :func:`dataclasses.replace`); the names of ``values`` stay given."""
+        params = self.params(values)
+        if group not in params:
+            raise KeyError(f"{self.name} has no parameter group {group!r}: one of {', '.join(params)}")
+        try:
+            params[group] = dataclasses.replace(params[group], **changes)
+        except ParameterError as exc:
+            raise named_error(parameter_vars(self.groups), group, exc) from None
+        return self.values(params, keep=values)
 
     def check(self, values: dict[str, Any], step: float) -> None:
         """The rules that relate the parameters ``values`` to a communication ``step`` (the block's
@@ -177,6 +219,12 @@ def _controller_input_start() -> dict[str, float]:
     return {**{f"w_d{i + 1}": float(v) for i, v in enumerate(w0)}, **{f"w{i + 1}": float(v) for i, v in enumerate(w0)}}
 
 
+def _qp_titles() -> str:
+    """The QP back ends as the FormationMPC's description names them, from the registry."""
+    titles = [cls.title for cls in QP_BACKENDS.values()]
+    return ", ".join(titles[:-1]) + " or " + titles[-1]
+
+
 MODELS: dict[str, Model] = {m.name: m for m in (
     Model("MecanumLeader",
           "Leader robot of Wang et al. 2021: wheel speeds (47) or a body-velocity profile; outputs pose, body "
@@ -197,12 +245,12 @@ MODELS: dict[str, Model] = {m.name: m for m in (
                   "WheelController's w1..w4."),
     Model("FormationMPC",
           "Formation MPC of Wang et al. 2021 for one follower (the stacked problem (17) is separable): linear model "
-          "(16)-(18), increments, bounds (20), QP (24) by osqp, the delayed projection network (25)-(28) or cvxpy. "
+          f"(16)-(18), increments, bounds (20), QP (24) by {_qp_titles()} (parameter qp). "
           "Communication step: a fixed h with Ts / h a whole number (h = Ts, or h = Ts / r in a host that steps "
           "every FMU at one rate: it samples every Ts and holds its outputs in between); any other step is refused "
           "(fmi2Discard, with a message)",
           (Group("mpc", MPCParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), FormationMPCBlock,
-          lambda p: FormationMPCBlock(p["mpc"], p["robot"]), step_size=0.1,
+          lambda p: FormationMPCBlock(p["mpc"], p["robot"]), step_size=MPCParams().Ts,
           variable_step=False,  # the step must stay one divisor of Ts (the sample count is in the state)
           connect="Inputs x_l, y_l, theta_l, vx_l, vy_l, omega_l from the MecanumLeader and x_f, y_f, theta_f from "
                   "this follower's MecanumPlant; the formation offset is the parameter offset_1..3. Its desired wheel "

@@ -112,6 +112,10 @@ def convergence_time(t, error, threshold: float = CONVERGENCE_THRESHOLD) -> np.n
     return convergence(t, error, threshold)[0]
 
 
+#: The metrics of Table 2.
+TABLE2 = ("convergence_time", "IAE", "ISE")
+
+
 def table2(t, f, f_hat, threshold: float = CONVERGENCE_THRESHOLD, rule: str = "left") -> dict[str, np.ndarray]:
     """Table 2 per wheel: convergence time of ``f - f_hat``, IAE = int|f - f_hat|, ISE = int (f - f_hat)^2."""
     t, f = _series(t, f)

@@ -12,7 +12,7 @@ from .dynamics import matvec3, rows
 from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
-from .qp import MPCProblem, QPBackend, QPResult, Repeated, make_backend
+from .qp import MPCProblem, QPBackend, QPResult, Repeated, backend_options, make_backend
 
 LEADER_POSE = ("x_l", "y_l", "theta_l")
 LEADER_VELOCITY = ("vx_l", "vy_l", "omega_l")
@@ -26,16 +26,9 @@ QP_INFO = ("qp_status", "qp_iterations", "qp_solve_time")
 
 
 def backend_from_params(params: MPCParams) -> QPBackend:
-    """The QP back end named by ``params.qp`` with the tolerances of ``params``."""
-    if params.qp == "osqp":
-        return make_backend("osqp", eps_abs=params.eps_abs, eps_rel=params.eps_rel, max_iter=params.max_iter,
-                            rho=params.rho)
-    if params.qp == "dnn":
-        return make_backend("dnn", step=params.dnn_step, delay=params.dnn_delay, tol=params.dnn_tol,
-                            max_iter=params.dnn_max_iter, kappa_max=params.dnn_kappa_max)
-    if params.qp in ("daqp", "cvxpy"):
-        return make_backend(params.qp)
-    raise ValueError(f"MPCParams.qp = {params.qp!r} is invalid: no QP back end of that name")
+    """The QP back end named by ``params.qp`` with its options from ``params`` (the registry
+    :data:`mwmr_blocks.qp.BACKENDS` says which fields)."""
+    return make_backend(params.qp, **backend_options(params.qp, params))
 
 
 _I_NX = np.eye(NX)

@@ -17,7 +17,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from .registry import CONTROL_LAWS, QP_BACKENDS
+from .qp import BACKENDS
+from .registry import CONTROL_LAWS
 
 INF = math.inf
 
@@ -237,7 +238,7 @@ class MPCParams(Params):
     offset: tuple = param((0.0, 0.2, 0.0), unit="m, m, rad", symbol="x_d", eq="(23)",
                           doc="desired formation offset (lx_d, ly_d, theta_e_d) (adopted: (0, 0.2, 0))", length=3)
     qp: str = param("osqp", unit="", symbol="", eq="(24)", doc="QP back end (daqp: optional package)",
-                    choices=QP_BACKENDS)
+                    choices=tuple(BACKENDS))
     wd_dot: str = param("backward", unit="", symbol="w_d_dot", eq="(42)",
                         doc="desired wheel acceleration: backward difference over Ts, or zero (adopted)",
                         choices=("backward", "zero"))

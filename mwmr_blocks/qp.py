@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .registry import QP_BACKENDS
 
 #: Status codes reported by every back end (and by the FormationMPC output ``qp_status``).
 STATUS_SOLVED = 0
@@ -218,7 +217,14 @@ class QPBackend:
     ``primal0``/``dual0`` are the warm start (from the caller's state; empty arrays for none).  A back end
     may cache solver objects, but its answer depends only on its arguments."""
 
+    #: the name the MPC's ``qp`` parameter selects (:data:`BACKENDS`)
     name = ""
+    #: how the FormationMPC's description names it
+    title = ""
+    #: constructor keyword -> the :class:`mwmr_blocks.params.MPCParams` field it takes its value from
+    options: dict[str, str] = {}
+    #: the variants the benchmark times, name -> constructor keywords (default: the back end itself as configured)
+    bench_variants: dict[str, dict] = {}
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
         raise NotImplementedError  # pragma: no cover - interface
@@ -238,6 +244,11 @@ OSQP_STATUS_TEXT = {1: "solved", 2: "solved inaccurate"}
 OSQP_RHO_INTERVAL = 25
 
 
+#: Off-diagonal entries of the canonical Hessian OSQP is set up on (any non-zero value: it only fixes a dense
+#: sparsity pattern, and every solve replaces all of the data).
+CANONICAL_COUPLING = 1e-3
+
+
 class OSQPBackend(QPBackend):
     """OSQP on the condensed QP (24): ``min 1/2 dU' Y dU + gamma' dU`` s.t. the increment box, the input
     bounds and (optionally) state bounds, as ``l <= [I; T; Phi] dU <= u``.
@@ -247,6 +258,8 @@ class OSQPBackend(QPBackend):
     checks the status."""
 
     name = "osqp"
+    title = "osqp"
+    options = {"eps_abs": "eps_abs", "eps_rel": "eps_rel", "max_iter": "max_iter", "rho": "rho"}
 
     def __init__(self, eps_abs: float = 1e-10, eps_rel: float = 1e-10, max_iter: int = 20000, rho: float = 0.1):
         # adaptive_rho_interval is fixed: OSQP's default (0) derives it from measured setup time, which would
@@ -276,7 +289,7 @@ class OSQPBackend(QPBackend):
         self._A_rows, self._A_cols, A_ptr = _pattern(C_mask)
         m = C_mask.shape[0]
         # canonical problem: identity model, every entry of the pattern present
-        Y0 = np.eye(n) + np.triu(np.ones((n, n))) * 1e-3
+        Y0 = np.eye(n) + np.triu(np.ones((n, n))) * CANONICAL_COUPLING
         P = sparse.csc_matrix((Y0[self._P_rows, self._P_cols], self._P_rows, P_ptr), shape=(n, n))
         A = sparse.csc_matrix((np.ones(len(self._A_rows)), self._A_rows, A_ptr), shape=(m, n))
         self._solver = osqp.OSQP()
@@ -341,6 +354,9 @@ class DNNBackend(QPBackend):
     diagonal leaves the equilibrium (the QP's KKT point) unchanged."""
 
     name = "dnn"
+    title = "the delayed projection network (25)-(28)"
+    options = {"step": "dnn_step", "delay": "dnn_delay", "tol": "dnn_tol", "max_iter": "dnn_max_iter",
+               "kappa_max": "dnn_kappa_max"}
 
     def __init__(self, step: float = 0.4, delay: int = 1, tol: float = 1e-11, max_iter: int = 200000,
                  kappa_max: float = 1e8):
@@ -397,6 +413,8 @@ class CVXPYBackend(QPBackend):
     with ``solver`` (Clarabel by default)."""
 
     name = "cvxpy"
+    title = "cvxpy (the reference)"
+    bench_variants = {"cvxpy-osqp": {"solver": "OSQP"}, "cvxpy-clarabel": {"solver": "CLARABEL"}}
 
     def __init__(self, solver: str = "CLARABEL", **solver_options):
         try:
@@ -480,6 +498,7 @@ class DAQPBackend(QPBackend):
     an empty active set (``sense`` reset), so its answer depends only on its arguments."""
 
     name = "daqp"
+    title = "daqp (optional package)"
 
     def __init__(self, primal_tol: float = 1e-10):
         try:
@@ -540,16 +559,29 @@ REFERENCE_OPTIONS = {
 #: Stand-in for an infinite bound in the cvxpy reference (far beyond any reachable value).
 _BIG = 1e12
 
-BACKENDS = QP_BACKENDS  # the registry's names (mwmr_blocks.registry)
-
-
-_CLASSES = {"osqp": OSQPBackend, "dnn": DNNBackend, "cvxpy": CVXPYBackend, "daqp": DAQPBackend}
-if tuple(_CLASSES) != BACKENDS:  # pragma: no cover - a back end added in one place only
-    raise RuntimeError(f"mwmr_blocks.registry.QP_BACKENDS {BACKENDS} and the back end classes {tuple(_CLASSES)} differ")
+#: The registry of the MPC's QP back ends (24), name -> class, in the order every list shows them: adding a back end
+#: is its class and its entry here (plus the MPCParams fields of its options, if it has any).  The ``qp``
+#: parameter's choices, the command line's ``--qp``, the sweep's ``qp`` quantity, the FormationMPC's description and
+#: the benchmark's rows are all made from it.
+BACKENDS: dict[str, type[QPBackend]] = {c.name: c for c in (OSQPBackend, DNNBackend, CVXPYBackend, DAQPBackend)}
 
 
 def make_backend(name: str, **options) -> QPBackend:
     """The QP back end called ``name`` (one of :data:`BACKENDS`)."""
-    if name not in _CLASSES:
+    if name not in BACKENDS:
         raise ValueError(f"qp = {name!r} is invalid: must be one of {', '.join(BACKENDS)}")
-    return _CLASSES[name](**options)
+    return BACKENDS[name](**options)
+
+
+def backend_options(name: str, params) -> dict:
+    """The constructor keywords of back end ``name`` from the MPC parameters ``params`` (its :attr:`options`)."""
+    return {k: getattr(params, f) for k, f in BACKENDS[name].options.items()}
+
+
+def bench_variants() -> dict[str, tuple[str, dict]]:
+    """Every variant the benchmark times: row name -> (back end, constructor keywords)."""
+    out: dict[str, tuple[str, dict]] = {}
+    for name, cls in BACKENDS.items():
+        for row, kwargs in (cls.bench_variants or {name: {}}).items():
+            out[row] = (name, kwargs)
+    return out

@@ -17,9 +17,11 @@ import numpy as np
 
 from mwmr_blocks.mpc import FormationMPC, build_problem, constant_data
 from mwmr_blocks.params import MPCParams
+from mwmr_blocks.qp import bench_variants, make_backend as mk
 
-#: Back ends measured; ``cvxpy-osqp`` and ``cvxpy-clarabel`` are the cvxpy reference with either solver.
-BACKENDS = ("osqp", "daqp", "dnn", "cvxpy-osqp", "cvxpy-clarabel")
+#: Back ends measured, from the registry (:func:`mwmr_blocks.qp.bench_variants`): each back end, the cvxpy reference
+#: as ``cvxpy-osqp`` and ``cvxpy-clarabel`` (either solver).
+BACKENDS = tuple(bench_variants())
 SIZES = (1, 4, 16, 64)
 QUICK_SIZES = (1, 4)
 SCALING = (1, 2, 4, 8, 16, 32)
@@ -42,13 +44,9 @@ SAMPLES_PER_SIZE = {1: None, 4: None, 16: 200, 64: 50}
 
 
 def make_backend(name: str):
-    from mwmr_blocks.qp import make_backend as mk
-
-    if name == "cvxpy-osqp":
-        return mk("cvxpy", solver="OSQP")
-    if name == "cvxpy-clarabel":
-        return mk("cvxpy", solver="CLARABEL")
-    return mk(name)
+    """The back end of benchmark row ``name`` (:data:`BACKENDS`)."""
+    backend, kwargs = bench_variants()[name]
+    return mk(backend, **kwargs)
 
 
 def paper_qp_sequence(stop_time: float | None = None) -> list[tuple]:
@@ -132,6 +130,7 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     from .scenarios import paper
 
     system = paper() if stop_time is None else paper().with_overrides(stop_time=stop_time)
+    ratio = system.ratio(system.component("mpc1"))  # base steps per MPC sample (Ts / h)
     archives = prepare_archives(system, fmu_dir)
     try:
         # warm-up, untimed: the first run of a process imports scipy.sparse and sets OSQP up at its first MPC
@@ -149,7 +148,8 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
                 walls[engine].append(r.wall_time)
                 loops[engine].append(r.loop_time)
                 if engine == "direct":
-                    qp_time = float(np.sum(r["mpc1.qp_solve_time"][1::10]))
+                    # the MPC's value of sample k is recorded one MPC step later: rows ratio, 2 ratio, ...
+                    qp_time = float(np.sum(r["mpc1.qp_solve_time"][ratio::ratio]))
     finally:
         for a in archives.values():
             a.cleanup()

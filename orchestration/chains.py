@@ -8,13 +8,15 @@ from __future__ import annotations
 import numpy as np
 
 from mwmr_blocks import metrics as M
-from mwmr_blocks.params import MPCParams
+from mwmr_blocks.kinematics import NULL_DIRECTION
 
 #: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
 SETTLING_TIME = 20.0
+#: The metrics' key of the largest formation error after :data:`SETTLING_TIME` (``formation_error_max_after_20s_m``).
+AFTER_SETTLING_KEY = f"formation_error_max_after_{SETTLING_TIME:g}s_m"
 WHEELS = (1, 2, 3, 4)
-#: Constraint (3): w1 + w2 - w3 - w4 = 0 (the null space of J).
-CONSTRAINT3 = np.array([1.0, 1.0, -1.0, -1.0])
+#: Constraint (3): w1 + w2 - w3 - w4 = 0, the null direction of J (:data:`mwmr_blocks.kinematics.NULL_DIRECTION`).
+CONSTRAINT3 = NULL_DIRECTION
 
 
 def followers(system) -> list[dict[str, str]]:
@@ -28,7 +30,7 @@ def followers(system) -> list[dict[str, str]]:
         mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == "w_d1"), None)
         leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == "x_l"), None)
         out.append({"ctrl": c.name, "plant": plant, "mpc": mpc, "leader": leader,
-                    "controller": c.parameters.get("controller", "eso-asmc")})
+                    "controller": c.params()["controller"].controller})
     return out
 
 
@@ -40,10 +42,12 @@ def sampled(result, column: str) -> np.ndarray:
 
 
 def formation_offset(parameters: dict, mpc: str) -> tuple[float, float]:
-    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc``: from ``parameters`` (instance ->
-    FMU parameter values), else the default."""
-    given, default = parameters.get(mpc, {}), MPCParams().offset
-    return given.get("offset_1", default[0]), given.get("offset_2", default[1])
+    """The desired formation offset (lx_d, ly_d) of the MPC instance ``mpc``, from ``parameters`` (instance ->
+    FMU parameter values) through the model table (defaults for the values not given)."""
+    from fmus.models import model
+
+    offset = model("FormationMPC").params(parameters.get(mpc, {}))["mpc"].offset
+    return offset[0], offset[1]
 
 
 def formation_error(result, f: dict) -> np.ndarray:

@@ -45,12 +45,11 @@ def _system_from_args(args):
     from .scenarios import resolve
 
     system = resolve(args.scenario)
-    overrides: dict = {}
     if getattr(args, "controller", None):
-        overrides.setdefault("WheelController", {})["controller"] = args.controller
+        system = system.with_params("WheelController", "controller", controller=args.controller)
     if getattr(args, "qp", None):
-        overrides.setdefault("FormationMPC", {})["qp"] = args.qp
-    return system.with_overrides(stop_time=args.stop_time, coupling=args.coupling, parameters_by_fmu=overrides)
+        system = system.with_params("FormationMPC", "mpc", qp=args.qp)
+    return system.with_overrides(stop_time=args.stop_time, coupling=args.coupling)
 
 
 def _progress(args) -> bool | None:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
+from .chains import AFTER_SETTLING_KEY
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
 from .outdir import atomic_write_text
@@ -61,12 +62,12 @@ def _md_table(title: str, ours: dict, paper: dict | None, controllers, metric_na
     return lines
 
 
-def _run_all(base, overrides_by_c, out: Path, engine, fmu_dir, archives, progress, stop_time, coupling,
-             figures: bool):
-    """Each controller of :data:`CONTROLLERS` on ``base``; returns (results, first-follower metrics, statuses)."""
+def _run_all(system_of, out: Path, engine, fmu_dir, archives, progress, stop_time, coupling, figures: bool):
+    """Each controller of :data:`CONTROLLERS` on the system ``system_of(controller)``; returns (results,
+    first-follower metrics, statuses)."""
     runs, metrics, statuses = {}, {}, {}
     for c in CONTROLLERS:
-        system = base.with_overrides(stop_time=stop_time, coupling=coupling, parameters_by_fmu=overrides_by_c(c))
+        system = system_of(c).with_overrides(stop_time=stop_time, coupling=coupling)
         result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
         followers = write_run(result, out / c, figures=figures)["followers"]  # the metrics it wrote, computed once
         statuses[c] = result.status
@@ -102,21 +103,20 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
     comparable = base.start_time == 0.0 and t_end == PAPER_STOP
     archives = prepare_archives(base, fmu_dir) if engine == "fmpy" else None
 
-    def overrides(c: str, **mpc) -> dict:
-        o = {"WheelController": {"controller": c}}
+    def system_of(c: str, **mpc):
+        """The base with wheel controller ``c`` (and the MPC parameters ``mpc``, the QP back end ``qp``)."""
+        system = base.with_params("WheelController", "controller", controller=c)
         if qp:
             mpc["qp"] = qp
-        if mpc:
-            o["FormationMPC"] = mpc
-        return o
+        return system.with_params("FormationMPC", "mpc", **mpc) if mpc else system
 
     try:
-        runs, metrics, statuses = _run_all(base, overrides, out, engine, fmu_dir, archives, progress, stop_time,
+        runs, metrics, statuses = _run_all(system_of, out, engine, fmu_dir, archives, progress, stop_time,
                                            coupling, figures)
         zero_metrics = {}
         if variant and not any(st.get("status") == "interrupted" for st in statuses.values()):
             _, zero_metrics, zero_statuses = _run_all(
-                base, lambda c: overrides(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
+                lambda c: system_of(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
                 engine, fmu_dir, archives, progress, stop_time, coupling, figures=False)
             statuses.update({f"{c} (wd_dot_first = {FIRST_SAMPLE_VARIANT})": s for c, s in zero_statuses.items()})
     finally:
@@ -160,9 +160,9 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
         m = metrics.get(c)
         st = str(statuses[c]) if c in statuses else "not run"
         if m:
-            after = m["formation_error_max_after_20s_m"]
+            after = m[AFTER_SETTLING_KEY]
             after = f"{after:.3g} m" if math.isfinite(after) else "n/a (" + m["not_available"].get(
-                "formation_error_max_after_20s_m", "") + ")"
+                AFTER_SETTLING_KEY, "") + ")"
             report.append(f"| {c} | {after} | {m['tau_commanded_max_abs']:.3g} N m | "
                           f"{m['tau_applied_max_abs']:.3g} N m | {m['constraint3_desired_max']:.2g} rad/s | "
                           f"{m['qp_failed_samples']} | {st} |")

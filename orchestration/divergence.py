@@ -17,8 +17,6 @@ import numpy as np
 
 from mwmr_blocks import metrics as M
 from mwmr_blocks.formation import relative_state
-from mwmr_blocks.params import RobotParams
-
 from .chains import followers, formation_offset
 from .status import Diverged
 
@@ -70,7 +68,8 @@ class Monitor:
         self.offset = np.array([formation_offset(params, f["mpc"]) for f in self.chains], dtype=float).reshape(-1, 2)
         ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.tau1" in index]
         self.tau_idx = np.array([index[f"{f['ctrl']}.tau{w}"] for f in ctrls for w in (1, 2, 3, 4)], dtype=int)
-        tau_max = [params[f["plant"]].get("tau_max", RobotParams().tau_max) for f in ctrls for _ in range(4)]
+        plants = {f["plant"]: system.component(f["plant"]).params()["robot"] for f in ctrls}
+        tau_max = [plants[f["plant"]].tau_max for f in ctrls for _ in range(4)]
         self.tau_limit = self.bounds.torque_factor * np.array(tau_max, dtype=float)
         self.over_since = np.full(len(self.tau_idx), np.nan)
         self.error0: np.ndarray | None = None

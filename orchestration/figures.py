@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .chains import followers, formation_error, sampled  # noqa: E402
+from .chains import CONSTRAINT3, followers, formation_error, sampled  # noqa: E402
 
 COLORS = {"eso-asmc": "tab:red", "ratsmc": "tab:blue", "smc": "tab:green", "leader": "black"}
 LABELS = {"eso-asmc": "ESO-ASMC", "ratsmc": "RATSMC", "smc": "SMC"}
@@ -228,7 +228,7 @@ def mpc_increments(runs, f):
 def _constraint(r, inst, prefix, shift):
     get = (lambda c: sampled(r, c)[:-1]) if shift else (lambda c: r[c][:-1])
     w = np.column_stack([get(f"{inst}.{prefix}{i}") for i in (1, 2, 3, 4)])
-    return w @ np.array([1.0, 1.0, -1.0, -1.0])
+    return w @ CONSTRAINT3
 
 
 def constraint(runs, f, zoom=None):

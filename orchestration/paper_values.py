@@ -1,9 +1,10 @@
-"""The paper's Tables 2 and 3 (wheels 1..4), as transcribed in ``shared/spec/PAPER.md``."""
+"""The paper's Tables 2 and 3 (wheels 1..4), as transcribed in ``shared/spec/PAPER.md``; the metrics' names are
+:mod:`mwmr_blocks.metrics`' (``TABLE3``, ``TABLE2``), the controllers those of the tables, in the paper's order."""
 
-CONTROLLERS = ("eso-asmc", "ratsmc", "smc")
-TABLE3_METRICS = ("IAVE", "ISVE", "IAAE", "ISAE")
-TABLE2_CONTROLLERS = ("eso-asmc", "ratsmc")
-TABLE2_METRICS = ("convergence_time", "IAE", "ISE")
+from mwmr_blocks import metrics as M
+
+TABLE3_METRICS = M.TABLE3
+TABLE2_METRICS = M.TABLE2
 
 TABLE3 = {
     "eso-asmc": {"IAVE": (0.08, 1.21, 1.47, 0.10), "ISVE": (0.01, 1.03, 1.46, 0.02),
@@ -14,9 +15,14 @@ TABLE3 = {
             "IAAE": (21.0, 21.6, 21.8, 20.9), "ISAE": (7.19, 7.45, 7.78, 7.09)},
 }
 
+#: The controllers of Table 3 in the paper's order (every comparison runs these).
+CONTROLLERS = tuple(TABLE3)
+
 TABLE2 = {
     "eso-asmc": {"convergence_time": (0.70, 0.80, 1.60, 1.90), "IAE": (1.38, 1.38, 1.73, 1.73),
                  "ISE": (0.03, 0.03, 0.29, 0.29)},
     "ratsmc": {"convergence_time": (4.10, 5.70, 5.50, 3.80), "IAE": (3.77, 14.4, 19.1, 4.28),
                "ISE": (0.28, 82.7, 152.0, 0.79)},
 }
+#: The controllers of Table 2 (SMC has no observer).
+TABLE2_CONTROLLERS = tuple(TABLE2)

@@ -25,7 +25,7 @@ import numpy as np
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 
-from .chains import CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
+from .chains import AFTER_SETTLING_KEY, CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
 from .csvwriter import BATCH as CSV_BATCH
 from .csvwriter import format_rows
 from .outdir import atomic_write_text
@@ -177,10 +177,10 @@ class MetricsAccumulator:
             out["formation_error_final_m"] = a["err_final"]
             out["formation_error_max_m"] = a["err_max"]
             if a["err_max_after"] > -math.inf:
-                out["formation_error_max_after_20s_m"] = a["err_max_after"]
+                out[AFTER_SETTLING_KEY] = a["err_max_after"]
             else:
-                out["formation_error_max_after_20s_m"] = math.nan
-                not_available["formation_error_max_after_20s_m"] = (
+                out[AFTER_SETTLING_KEY] = math.nan
+                not_available[AFTER_SETTLING_KEY] = (
                     f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s")
             out["constraint3_desired_max"] = a["c3_desired"]
             out["qp_failed_samples"] = a["qp_failed"]
@@ -227,7 +227,7 @@ def summary_lines(metrics: dict) -> list[str]:
         if "formation_error_final_m" in f:
             lines.append(f"  formation error: final {_cell(f['formation_error_final_m'], unit='m')}, max "
                          f"{_cell(f['formation_error_max_m'], unit='m')}, max after {SETTLING_TIME:g} s "
-                         f"{_cell(f['formation_error_max_after_20s_m'], na.get('formation_error_max_after_20s_m'), 'm')}")
+                         f"{_cell(f[AFTER_SETTLING_KEY], na.get(AFTER_SETTLING_KEY), 'm')}")
         lines.append(f"  max applied torque {_cell(f['tau_applied_max_abs'], unit='N m')} "
                      f"(commanded {_cell(f['tau_commanded_max_abs'], unit='N m')})")
         if f.get("qp_failed_samples"):

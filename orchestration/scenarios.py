@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
+
+from mwmr_blocks.params import ControllerParams, MPCParams, PlantParams
 
 from .system import Component, Connection, System, load, validate
 
@@ -11,8 +14,8 @@ PAPER_STEP = 0.01
 PAPER_METHOD = "rk4"
 #: The variant that reproduces Table 2: forward Euler at 0.1 s.
 EULER_STEP = 0.1
-#: The MPC's sampling period Ts (Table 1).
-MPC_PERIOD = 0.1
+#: The MPC's sampling period Ts (Table 1): the parameter's default, its one source.
+MPC_PERIOD = MPCParams().Ts
 #: Scenario length Tc (Table 1).
 PAPER_STOP = 80.0
 #: Formation offsets (lx_d, ly_d) of the ``formation`` scenario's four followers, m.
@@ -24,13 +27,17 @@ FORMATION_STARTS = ((-0.2, 0.0), (-0.2, -0.1), (-0.5, 0.1), (-0.6, -0.05))
 
 
 def follower_chain(i: int, offset: tuple[float, float], start: tuple[float, float], plant_step: float,
-                   method: str, controller: str = "eso-asmc", qp: str = "osqp") -> tuple[list[Component], list[Connection]]:
-    """The MPC, wheel controller and plant of follower ``i`` and their connections to ``leader``."""
+                   method: str, controller: str = ControllerParams().controller,
+                   qp: str = MPCParams().qp) -> tuple[list[Component], list[Connection]]:
+    """The MPC, wheel controller and plant of follower ``i`` and their connections to ``leader``: desired offset
+    (lx_d, ly_d) = ``offset``, initial position ``start``, the plant integrated by ``method`` at ``plant_step``."""
     mpc, ctrl, plant = f"mpc{i}", f"ctrl{i}", f"plant{i}"
+    mpc_params = MPCParams()
     comps = [
-        Component(mpc, "FormationMPC", {"offset_1": offset[0], "offset_2": offset[1], "qp": qp}, MPC_PERIOD),
-        Component(ctrl, "WheelController", {"controller": controller}, plant_step),
-        Component(plant, "MecanumPlant", {"method": method, "x0": start[0], "y0": start[1]}, plant_step),
+        Component.of(mpc, "FormationMPC", MPC_PERIOD,
+                     mpc=replace(mpc_params, offset=(*offset, mpc_params.offset[2]), qp=qp)),
+        Component.of(ctrl, "WheelController", plant_step, controller=ControllerParams(controller=controller)),
+        Component.of(plant, "MecanumPlant", plant_step, plant=PlantParams(method=method, x0=start[0], y0=start[1])),
     ]
     conns = [Connection("leader", v, mpc, f"{v}_l") for v in ("x", "y", "theta", "vx", "vy", "omega")]
     conns += [Connection(plant, v, mpc, f"{v}_f") for v in ("x", "y", "theta")]

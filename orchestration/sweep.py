@@ -39,9 +39,10 @@ import sys
 import tempfile
 import time
 import tomllib
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -49,21 +50,59 @@ from .interrupt import in_main_thread
 from .outdir import atomic_write_text
 from .progress import Progress
 
-#: Varied quantities: name -> (kind, what it changes).  Scales multiply the true plant parameters (the
-#: controllers keep the nominal ones: model mismatch); offsets add to the followers' initial state.
+@dataclass(frozen=True)
+class Quantity:
+    """A quantity a sweep varies: its kind (real, string, integer), what it changes, and how: every component of
+    model ``fmu`` gets the fields ``change(group, value)`` of its parameter group ``group`` (the model table's
+    dataclass, :meth:`orchestration.system.Component.with_params`).  A string quantity's values are the choices of
+    the dataclass field ``field``."""
+
+    kind: str
+    doc: str
+    fmu: str | None = None
+    group: str | None = None
+    change: Callable[[Any, Any], dict] | None = None
+    field: str | None = None
+
+    def choices(self) -> tuple[str, ...] | None:
+        """The values a string quantity accepts, from its dataclass field (None: any)."""
+        if self.field is None:
+            return None
+        from fmus.models import model
+
+        cls = next(g.cls for g in model(self.fmu).groups if g.key == self.group)
+        return next(f.metadata["choices"] for f in dataclasses.fields(cls) if f.name == self.field)
+
+    def describe(self) -> str:
+        allowed = self.choices()
+        return f"{self.doc}: {', '.join(allowed)}" if allowed else self.doc
+
+
+#: Varied quantities by name.  Scales multiply the true plant parameters of each plant (the controllers keep the
+#: nominal ones: model mismatch); offsets add to the followers' initial state.
 QUANTITIES = {
-    "mass_scale": ("real", "true robot mass m of every plant, times this"),
-    "inertia_scale": ("real", "true yaw and wheel inertias Iz, Iw of every plant, times this"),
-    "friction_scale": ("real", "true viscous friction lambda of every plant, times this"),
-    "disturbance_scale": ("real", "disturbance amplitude of every plant (1 = the paper's)"),
-    "disturbance_omega": ("real", "disturbance angular frequency of every plant, rad/s (0.2 = the paper's)"),
-    "x0_offset": ("real", "initial x of every follower, + this, m"),
-    "y0_offset": ("real", "initial y of every follower, + this, m"),
-    "theta0": ("real", "initial heading of every follower, rad"),
-    "w0_offset": ("real", "initial wheel speeds of every follower, + this on each wheel, rad/s"),
-    "controller": ("string", "wheel controller: eso-asmc, ratsmc or smc"),
-    "qp": ("string", "QP back end: osqp, dnn, cvxpy or daqp"),
-    "n_followers": ("integer", "number of followers (the base becomes the formation scenario)"),
+    "mass_scale": Quantity("real", "true robot mass m of every plant, times this", "MecanumPlant", "robot",
+                           lambda r, v: {"m": r.m * v}),
+    "inertia_scale": Quantity("real", "true yaw and wheel inertias Iz, Iw of every plant, times this", "MecanumPlant",
+                              "robot", lambda r, v: {"Iz": r.Iz * v, "Iw": r.Iw * v}),
+    "friction_scale": Quantity("real", "true viscous friction lambda of every plant, times this", "MecanumPlant",
+                               "robot", lambda r, v: {"lam": r.lam * v}),
+    "disturbance_scale": Quantity("real", "disturbance amplitude of every plant, times this (1 = the paper's)",
+                                  "MecanumPlant", "disturbance", lambda d, v: {"amplitude": d.amplitude * v}),
+    "disturbance_omega": Quantity("real", "disturbance angular frequency of every plant, rad/s (0.2 = the paper's)",
+                                  "MecanumPlant", "disturbance", lambda d, v: {"omega": v}),
+    "x0_offset": Quantity("real", "initial x of every follower, + this, m", "MecanumPlant", "plant",
+                          lambda p, v: {"x0": p.x0 + v}),
+    "y0_offset": Quantity("real", "initial y of every follower, + this, m", "MecanumPlant", "plant",
+                          lambda p, v: {"y0": p.y0 + v}),
+    "theta0": Quantity("real", "initial heading of every follower, rad", "MecanumPlant", "plant",
+                       lambda p, v: {"theta0": v}),
+    "w0_offset": Quantity("real", "initial wheel speeds of every follower, + this on each wheel, rad/s",
+                          "MecanumPlant", "plant", lambda p, v: {"w0": tuple(w + v for w in p.w0)}),
+    "controller": Quantity("string", "wheel controller", "WheelController", "controller",
+                           lambda c, v: {"controller": v}, field="controller"),
+    "qp": Quantity("string", "QP back end", "FormationMPC", "mpc", lambda m, v: {"qp": v}, field="qp"),
+    "n_followers": Quantity("integer", "number of followers (the base becomes the formation scenario)"),
 }
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 _SWEEP_KEYS = {"name", "base", "samples", "seed", "engine", "stop_time"}
@@ -124,7 +163,7 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
     for name, value in data.get("vary", {}).items():
         if name not in QUANTITIES:
             fail(f"vary.{name}", f"unknown quantity; known: {', '.join(QUANTITIES)}")
-        kind = QUANTITIES[name][0]
+        kind = QUANTITIES[name].kind
         if isinstance(value, list):
             if not value:
                 fail(f"vary.{name}", "an empty grid")
@@ -160,22 +199,9 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
                      source=source)
 
 
-def _choices(name: str):
-    """The names a string quantity accepts (None: any)."""
-    if name == "controller":
-        from mwmr_blocks.controllers import LAWS
-
-        return tuple(LAWS)
-    if name == "qp":
-        from mwmr_blocks.qp import BACKENDS
-
-        return tuple(BACKENDS)
-    return None
-
-
 def _check_value(fail, entry, kind, v):
     name = entry.split(".")[1] if entry.startswith("vary.") else ""
-    allowed = _choices(name)
+    allowed = QUANTITIES[name].choices() if name in QUANTITIES else None
     if allowed is not None and isinstance(v, str) and v not in allowed:
         fail(entry, f"{v!r} is not one of {', '.join(allowed)}")
     if kind == "string" and not isinstance(v, str):
@@ -229,43 +255,17 @@ def expand(spec: SweepSpec, limit: int | None = None) -> Iterator[dict]:
 
 # ------------------------------------------------------------------------------------------------
 def case_system(spec: SweepSpec, case: dict):
-    """The co-simulation system of one case."""
-    from mwmr_blocks.params import DisturbanceParams, PlantParams, RobotParams
-
+    """The co-simulation system of one case: the base (or the formation scenario for ``n_followers``) with each
+    varied quantity applied to the parameter dataclasses of its components (:class:`Quantity`)."""
     from .scenarios import formation, resolve
 
     system = formation(int(case["n_followers"])) if "n_followers" in case else resolve(spec.base)
-    robot, dist, plant = RobotParams(), DisturbanceParams(), PlantParams()
-    overrides: dict[str, dict] = {}
-    for c in system.components:
-        if c.fmu != "MecanumPlant":
+    for name, q in QUANTITIES.items():
+        if name not in case or q.change is None:
             continue
-        p = dict(c.parameters)
-        if "mass_scale" in case:
-            p["m"] = robot.m * case["mass_scale"]
-        if "inertia_scale" in case:
-            p["Iz"], p["Iw"] = robot.Iz * case["inertia_scale"], robot.Iw * case["inertia_scale"]
-        if "friction_scale" in case:
-            p["lam"] = robot.lam * case["friction_scale"]
-        if "disturbance_scale" in case:
-            p["dist_amplitude"] = dist.amplitude * case["disturbance_scale"]
-        if "disturbance_omega" in case:
-            p["dist_omega"] = case["disturbance_omega"]
-        if "x0_offset" in case:
-            p["x0"] = p.get("x0", plant.x0) + case["x0_offset"]
-        if "y0_offset" in case:
-            p["y0"] = p.get("y0", plant.y0) + case["y0_offset"]
-        if "theta0" in case:
-            p["theta0"] = case["theta0"]
-        if "w0_offset" in case:
-            for i, w in enumerate(plant.w0, start=1):
-                p[f"w0_{i}"] = w + case["w0_offset"]
-        c.parameters = p
-    if "controller" in case:
-        overrides["WheelController"] = {"controller": case["controller"]}
-    if "qp" in case:
-        overrides["FormationMPC"] = {"qp": case["qp"]}
-    return system.with_overrides(stop_time=spec.stop_time, parameters_by_fmu=overrides)
+        system.components = [c.with_params(q.group, **q.change(c.params()[q.group], case[name]))
+                             if c.fmu == q.fmu else c for c in system.components]
+    return system.with_overrides(stop_time=spec.stop_time)
 
 
 def run_case(spec_dict: dict, case: dict, fmu_dir: str, workdir: str | None = None) -> dict:

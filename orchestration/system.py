@@ -85,6 +85,30 @@ class Component:
     #: constant values of inputs that no connection feeds (every other input must be connected)
     inputs: dict[str, float] = field(default_factory=dict)
 
+    @classmethod
+    def of(cls, name: str, fmu: str, step: float | None = None, inputs: dict[str, float] | None = None,
+           **groups: Any) -> "Component":
+        """A component from the model table's dataclasses, by group key (``Component.of("plant1", "MecanumPlant",
+        robot=replace(RobotParams(), m=330.0))``): its parameters are the FMU values that differ from the defaults
+        (:meth:`fmus.models.Model.values`)."""
+        from fmus.models import model
+
+        return cls(name, fmu, model(fmu).values(groups), step, dict(inputs or {}))
+
+    def params(self) -> dict[str, Any]:
+        """The component's parameters as the model table's validated dataclasses, by group key (``"robot"``,
+        ``"mpc"``, ...; :meth:`fmus.models.Model.params`)."""
+        from fmus.models import model
+
+        return model(self.fmu).params(self.parameters)
+
+    def with_params(self, group: str, **changes: Any) -> "Component":
+        """A copy with fields of one parameter group replaced through its dataclass (``c.with_params("robot",
+        m=c.params()["robot"].m * 1.1)``); the values given before stay given."""
+        from fmus.models import model
+
+        return dataclasses.replace(self, parameters=model(self.fmu).replace(self.parameters, group, **changes))
+
 
 @dataclass(frozen=True)
 class Connection:
@@ -150,6 +174,14 @@ class System:
         """The system with every component at the base step (for hosts with one step size): the MPC then samples
         every Ts inside and holds its outputs in between, which FormationMPC accepts for h = Ts / r."""
         return dataclasses.replace(self, components=[dataclasses.replace(c, step=None) for c in self.components])
+
+    def with_params(self, fmu: str, group: str, **changes: Any) -> "System":
+        """A copy in which every component of model ``fmu`` has fields of its parameter group ``group`` replaced
+        (:meth:`Component.with_params`; ``system.with_params("WheelController", "controller", controller="smc")``)."""
+        comps = [c.with_params(group, **changes) if c.fmu == fmu else c for c in self.components]
+        sys_ = dataclasses.replace(self, components=comps)
+        validate(sys_)
+        return sys_
 
     def with_overrides(self, *, stop_time=None, coupling=None, parameters_by_fmu: dict | None = None) -> "System":
         """A copy with the stop time, coupling or parameters of every component of an FMU replaced."""

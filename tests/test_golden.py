@@ -14,7 +14,7 @@ TOL = 1e-9
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_fmu_engine_reproduces_golden_data(controller, archives):
     header, expected = golden.read(controller)
-    assert len(expected) == int(golden.STOP_TIME / 0.1) + 1 and len(header) > 40
+    assert len(expected) == golden.system(controller).n_steps // golden.EVERY + 1 and len(header) > 40
     result = run(golden.system(controller), engine="fmpy", archives=archives, progress=False)
     assert result.ok, result.status
     got_header, got = golden.select(result)

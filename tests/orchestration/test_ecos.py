@@ -44,4 +44,5 @@ def test_every_follower_gets_its_parameters_in_ecos(fmu_dir, archives):
     got = run(system, engine="ecos", fmu_dir=fmu_dir, progress=False)
     assert got.ok, got.status
     for i, c in enumerate(c for c in system.components if c.fmu == "MecanumPlant"):
-        assert got[f"{c.name}.x"][0] == c.parameters["x0"] and got[f"{c.name}.y"][0] == c.parameters["y0"], i
+        start = c.params()["plant"]  # the follower's own initial position (the model table's dataclass)
+        assert got[f"{c.name}.x"][0] == start.x0 and got[f"{c.name}.y"][0] == start.y0, i
