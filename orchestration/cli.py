@@ -73,11 +73,11 @@ def _run(args) -> int:
             try:
                 metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
                                     figures=not args.no_figures)
-                late = interrupt.pending() if result.status["status"] != "interrupted" else None
+                late = interrupt.pending() if result.status.status != "interrupted" else None
             except OSError as exc:  # a full disk, say: what could be written stays
                 print(f"mwmr run: failed: the run's files in {out} could not all be written: "
                       f"{exc.strerror or exc}{f' ({exc.filename})' if exc.filename else ''}; status of the run: "
-                      f"{result.status['status']}", file=sys.stderr)
+                      f"{result.status.status}", file=sys.stderr)
                 return 1
     except ValueError as exc:  # input errors: system, parameters, output folder (in use too), FMU archives, size
         print(f"mwmr run: {exc}", file=sys.stderr)
@@ -87,16 +87,16 @@ def _run(args) -> int:
         return 2
     s = result.status
     print(f"{system.name}: engine {args.engine}, coupling {result.system.coupling}, "
-          f"{s['steps_done']}/{s['steps_planned']} steps in {result.wall_time:.2f} s, status {s['status']}")
+          f"{s.steps_done}/{s.steps_planned} steps in {result.wall_time:.2f} s, status {s.status}")
     for line in summary_lines(metrics):
         print(line)
     files = [n + "/" if n == "figures" else n for n in RUN_FILES if n != "figures" or not args.no_figures]
     print(f"wrote {out} ({', '.join(files)})")
     for note in result.notes:  # what happened to the files on the way (also in run.json "notes")
         print(f"mwmr run: note: {note}", file=sys.stderr)
-    if s["status"] == "interrupted":
-        print(f"mwmr run: {s['message']} (partial results in {out})", file=sys.stderr)
-        return interrupt.exit_code(signal.Signals[s["signal"]])
+    if s.status == "interrupted":
+        print(f"mwmr run: {s.message} (partial results in {out})", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[s.signal])
     if late is not None:  # a signal while the files were written: they are complete, but say it and exit so
         print(f"mwmr run: {signal.Signals(late).name} received while the run's files were written (they are "
               f"complete in {out})", file=sys.stderr)
@@ -168,10 +168,10 @@ def _compare(args) -> int:
         return 2
     for line in summary["summary"]:
         print(line)
-    stopped = [st for st in summary["statuses"].values() if st.get("status") == "interrupted"]
+    stopped = [st for st in summary["statuses"].values() if st.status == "interrupted"]
     if stopped:
-        print(f"mwmr compare: {stopped[0]['message']} (partial results in {out})", file=sys.stderr)
-        return interrupt.exit_code(signal.Signals[stopped[0]["signal"]])
+        print(f"mwmr compare: {stopped[0].message} (partial results in {out})", file=sys.stderr)
+        return interrupt.exit_code(signal.Signals[stopped[0].signal])
     if not summary["ok"]:
         print(f"mwmr compare: a run failed (see {out}/report.md)", file=sys.stderr)
         return 1

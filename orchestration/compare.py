@@ -71,7 +71,7 @@ def _run_all(system_of, out: Path, engine, fmu_dir, archives, progress, stop_tim
         result = run(system, engine=engine, fmu_dir=fmu_dir, archives=archives, progress=progress)
         followers = write_run(result, out / c, figures=figures)["followers"]  # the metrics it wrote, computed once
         statuses[c] = result.status
-        if result.status.get("status") == "interrupted":
+        if result.status.status == "interrupted":
             break  # SIGINT/SIGTERM: no further run
         if followers:
             runs[c] = result
@@ -114,7 +114,7 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
         runs, metrics, statuses = _run_all(system_of, out, engine, fmu_dir, archives, progress, stop_time,
                                            coupling, figures)
         zero_metrics = {}
-        if variant and not any(st.get("status") == "interrupted" for st in statuses.values()):
+        if variant and not any(st.status == "interrupted" for st in statuses.values()):
             _, zero_metrics, zero_statuses = _run_all(
                 lambda c: system_of(c, wd_dot_first=FIRST_SAMPLE_VARIANT), out / f"wd_dot_first-{FIRST_SAMPLE_VARIANT}",
                 engine, fmu_dir, archives, progress, stop_time, coupling, figures=False)
@@ -193,4 +193,4 @@ def compare(scenario: str, out_dir: Path | str, engine: str = "fmpy", fmu_dir: P
     summary += [f"{c}: {s}" for c, s in statuses.items()]
     summary += [f"wrote {out} ({', '.join(files)}; one folder per run)"]
     return {"summary": summary, "metrics": metrics, "metrics_wd_dot_first_zero": zero_metrics, "statuses": statuses,
-            "comparable": comparable, "ok": all(s.get("ok") for s in statuses.values())}
+            "comparable": comparable, "ok": all(s.ok for s in statuses.values())}

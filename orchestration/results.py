@@ -393,7 +393,7 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
                {"followers": [], "complete": False, "not_available": "the run recorded no step: no metric"})
     metrics["success"] = bool(result.ok)
     if not result.ok:
-        metrics["reason"] = f"{result.status['status']}: {result.status['message']}"
+        metrics["reason"] = f"{result.status.status}: {result.status.message}"
     metrics["run_id"] = run_id
     metrics["warnings"] = getattr(result, "warnings", {"count": 0, "first": []})
     atomic_write_text(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))

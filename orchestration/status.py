@@ -2,16 +2,16 @@
 
 :class:`StepFailure` (a component failed: which, in which call, when, why), :class:`Diverged` (a signal passed a
 bound of :mod:`orchestration.divergence`), :class:`Interrupted` (SIGINT/SIGTERM), and :class:`RunStatus`, which the
-master's loop makes of whichever stopped the run (or ``ok``), reads as the mapping ``run.json`` stores and
-formats itself.  Nothing here imports the rest of the package.
+master's loop makes of whichever stopped the run (or ``ok``), read by attribute, converted to and from the
+mapping ``run.json`` stores (:meth:`RunStatus.as_dict`, :meth:`RunStatus.from_dict`) and formatting itself.  Nothing here imports the rest of the package.
 """
 
 from __future__ import annotations
 
 import signal
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
-from typing import Any, Iterator
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 #: The kinds of run status: ``ok`` (ran to the stop time), ``failed`` (a component failed), ``diverged`` (a
 #: signal became non-finite or passed a divergence bound), ``interrupted`` (SIGINT/SIGTERM).
@@ -34,12 +34,12 @@ class Interrupted(RuntimeError):
 
 
 @dataclass(frozen=True)
-class RunStatus(Mapping):
-    """How a run ended (``status``, one of :data:`STATUSES`), where and why, and how far it got.
+class RunStatus:
+    """How a run ended (``status``, one of :data:`STATUSES`), where and why, and how far it got, read by attribute.
 
-    It reads as the mapping that ``run.json`` stores (:meth:`as_dict`: ``ok``, ``status``, ``steps_done``,
+    ``run.json`` stores it as the mapping :meth:`as_dict` makes (``ok``, ``status``, ``steps_done``,
     ``steps_planned``; after a stop also ``component``, ``call``, ``time``, ``message``, and ``quantity``/``value``
-    of a divergence or ``signal`` of an interruption) and formats itself (``str``)."""
+    of a divergence or ``signal`` of an interruption; :meth:`from_dict` reads it back); it formats itself (``str``)."""
 
     status: str = "ok"
     message: str | None = None
@@ -83,8 +83,6 @@ class RunStatus(Mapping):
         return cls(**values)
 
     def with_counts(self, steps_done: int, steps_planned: int) -> "RunStatus":
-        from dataclasses import replace
-
         return replace(self, steps_done=steps_done, steps_planned=steps_planned)
 
     def as_dict(self) -> dict[str, Any]:
@@ -97,16 +95,6 @@ class RunStatus(Mapping):
             out["signal"] = self.signal
         out.update(steps_done=self.steps_done, steps_planned=self.steps_planned)
         return out
-
-    # the mapping of as_dict
-    def __getitem__(self, key: str) -> Any:
-        return self.as_dict()[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self.as_dict())
-
-    def __len__(self) -> int:
-        return len(self.as_dict())
 
     def where(self) -> str:
         """``component: call at t = ... s`` (the parts known), or ''."""

@@ -294,11 +294,10 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str, workdir: str | None = No
             row["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
             row["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
         st = result.status
-        row["status"] = st.get("status", "ok" if result.ok else "failed")  # ok, failed, diverged, interrupted
+        row["status"] = st.status  # ok, failed, diverged, interrupted
         row["success"] = bool(result.ok and row.get("formation_error_final_m", math.inf) < SUCCESS_FORMATION_ERROR)
-        row["error"] = "" if result.ok else (st.get("message") if row["status"] != "failed" else
-                                            f"{st.get('component')}: {st.get('call')} at t = {st.get('time')}: "
-                                            f"{st.get('message')}")
+        row["error"] = "" if result.ok else (st.message if st.status != "failed" else
+                                            f"{st.component}: {st.call} at t = {st.time}: {st.message}")
     except Exception as exc:  # anything: recorded, the sweep goes on
         row["status"] = "failed"
         row["success"] = False

@@ -72,9 +72,9 @@ def test_non_finite_signal_is_a_divergence_with_a_name(archives):
     for engine in ("fmpy", "direct"):
         r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
         assert not r.ok
-        assert r.status["status"] == "diverged"
-        assert r.status["quantity"].startswith("plant1.") and not np.isfinite(r.status["value"])
-        assert r.status["time"] == pytest.approx(0.01)
+        assert r.status.status == "diverged"
+        assert r.status.quantity.startswith("plant1.") and not np.isfinite(r.status.value)
+        assert r.status.time == pytest.approx(0.01)
         assert len(r.data) == 2 and np.all(np.isfinite(r.data[:, 0]))
 
 
@@ -83,10 +83,10 @@ def test_unstable_loop_ends_diverged_not_ok(archives):
     the run stops with status diverged, naming the bound."""
     system = paper().with_overrides(stop_time=80.0, parameters_by_fmu={"MecanumPlant": {"Iz": 600.0, "Iw": 15.0}})
     r = run(system, engine="fmpy", archives=archives, progress=False)
-    assert r.status["status"] == "diverged", r.status
-    assert ("formation error of plant1" in r.status["quantity"] or r.status["quantity"].startswith("ctrl1.tau")
-            or not np.isfinite(r.status["value"])), r.status
-    assert r.status["time"] < 80.0
+    assert r.status.status == "diverged", r.status
+    assert ("formation error of plant1" in r.status.quantity or r.status.quantity.startswith("ctrl1.tau")
+            or not np.isfinite(r.status.value)), r.status
+    assert r.status.time < 80.0
     m = compute_metrics(r)
     assert m["complete"] is False
 
@@ -202,7 +202,7 @@ def test_interrupt_keeps_the_partial_result(monkeypatch):
 
     monkeypatch.setattr(direct.DirectRuntime, "step", step)
     r = run(paper().with_overrides(stop_time=1.0), engine="direct", progress=False)
-    assert not r.ok and r.status["status"] == "interrupted" and r.status["signal"] == "SIGINT"
+    assert not r.ok and r.status.status == "interrupted" and r.status.signal == "SIGINT"
     assert 2 <= len(r.data) < 101 and np.all(np.isfinite(r.data))
 
 
@@ -239,7 +239,7 @@ def test_an_engine_that_fails_before_its_initial_values_keeps_the_rows_it_steppe
 
     monkeypatch.setattr(master, "make_engine", lambda *a, **k: Late())
     r = run(system, engine="direct", progress=False)
-    assert r.status["status"] == "failed" and r.status["message"] == "gone" and r.status["steps_done"] == 2
+    assert r.status.status == "failed" and r.status.message == "gone" and r.status.steps_done == 2
     np.testing.assert_array_equal(r.data[:, 0], [0.0, 0.01, 0.02])
     assert np.isnan(r.data[0, 2]) and r.data[2, 1] == 0.02
 
@@ -287,3 +287,14 @@ def test_failed_qp_reasons_reach_the_run_files_and_the_summary(engine, archives,
         assert json.loads((tmp_path / name).read_text())["warnings"]["count"] == 10
     text = "\n".join(summary_lines(metrics))
     assert "failed QP samples: 10" in text and "warnings: 10 (the first at t = 0 s, mpc1: " in text
+
+
+def test_a_run_status_is_read_by_attribute_and_round_trips_through_its_mapping():
+    from orchestration.status import Diverged, RunStatus
+
+    st = RunStatus.from_exception(Diverged(1.5, "plant1.x", float("inf"), "not a finite number")).with_counts(150, 8000)
+    assert (st.status, st.component, st.quantity, st.time, st.steps_done) == ("diverged", "plant1", "plant1.x", 1.5, 150)
+    with pytest.raises(TypeError):
+        st["status"]  # the mapping is run.json's form only (as_dict), not the status itself
+    assert RunStatus.from_dict(st.as_dict()) == st
+    assert st.as_dict()["status"] == "diverged" and "signal" not in st.as_dict()

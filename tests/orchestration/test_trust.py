@@ -224,12 +224,12 @@ def test_a_full_disk_ends_the_run_failed_and_keeps_the_rows_written(tmp_path, mo
     out = tmp_path / "o"
     out.mkdir()
     r = run(paper().with_overrides(stop_time=40.0), engine="direct", progress=False, csv_path=out / "results.csv")
-    assert r.status["status"] == "failed" and r.status["component"] == "results.csv", r.status
-    assert "No space left on device" in r.status["message"] and "rows" in r.status["message"]
+    assert r.status.status == "failed" and r.status.component == "results.csv", r.status
+    assert "No space left on device" in r.status.message and "rows" in r.status.message
     rows = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1, ndmin=2)
     assert len(rows) >= 1024 and np.all(np.diff(rows[:, 0]) > 0)
     np.testing.assert_array_equal(rows[:, 0], r.data[: len(rows), 0])
-    assert f"after {len(rows)} rows" in r.status["message"]
+    assert f"after {len(rows)} rows" in r.status.message
     assert [p.name for p in out.iterdir()] == ["results.csv"]
 
 
@@ -367,6 +367,6 @@ def test_ctrl_c_while_the_csv_writer_is_stalled_stops_the_run_at_once(tmp_path, 
     finally:
         interrupt._received.clear()
     assert _time.monotonic() - start < 30
-    assert r.status["status"] == "interrupted", r.status
+    assert r.status.status == "interrupted", r.status
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 2 + r.status["steps_done"]
+    assert len(rows) == 2 + r.status.steps_done
