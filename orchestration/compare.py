@@ -13,7 +13,7 @@ from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 from .chains import AFTER_SETTLING_KEY
 from .master import prepare_archives, run
 from .paper_values import CONTROLLERS, TABLE2, TABLE2_CONTROLLERS, TABLE2_METRICS, TABLE3, TABLE3_METRICS
-from .outdir import atomic_write_text
+from .atomic import atomic_write_text
 from .results import SHORT_REASONS, write_run
 from .scenarios import PAPER_STOP, resolve
 

@@ -26,7 +26,7 @@ import numpy as np
 from .csvwriter import format_rows
 from .engines.fmi import FMPyEngine, FMPyRuntime
 from .fmu import FMUArchive, FMUComponent
-from .outdir import atomic_write_text
+from .atomic import atomic_write_text
 
 #: Simulated seconds of the captured closed loop (1,000 rows at h = 0.01 s: each CSV well under 1 MB).
 STOP_TIME = 10.0

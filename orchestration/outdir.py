@@ -30,22 +30,6 @@ class FolderInUse(OutputFolderError):
                          f"or choose another --out")
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary name in the same folder, flushed to disk and renamed into
-    place: the file is the whole new text or the old file, also after a crash."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:  # a full disk, say: no temporary file is left behind
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-
-
 def check(folder: Path) -> Path:
     """``folder``, made if missing; OutputFolderError if it is a file or not writable."""
     folder = Path(folder)

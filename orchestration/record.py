@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import commit, temporary_name
 from .csvwriter import format_rows
 
 #: Rows per chunk handed on at once.
@@ -58,7 +59,7 @@ class CSVWriter:
 
     def __init__(self, path: Path, header: list[str]):
         self.path = Path(path)
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        self.tmp = temporary_name(self.path)
         self.width = len(header)
         self.proc = subprocess.Popen([sys.executable, "-m", "orchestration.csvwriter", str(self.tmp),
                                       str(self.width)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -197,10 +198,7 @@ class Record:
             fh, path, tmp = self._inproc
             self._inproc = None
             try:
-                fh.flush()
-                os.fsync(fh.fileno())
-                fh.close()
-                os.replace(tmp, path)
+                commit(fh, tmp, path)
                 self.committed = True
             except OSError as exc:
                 self._salvage(path, tmp, exc.strerror or str(exc))

@@ -13,7 +13,6 @@ import contextlib
 import csv
 import json
 import math
-import os
 import platform
 import shutil
 import uuid
@@ -28,7 +27,7 @@ from mwmr_blocks.params import CONVERGENCE_THRESHOLD
 from .chains import AFTER_SETTLING_KEY, CONSTRAINT3, SETTLING_TIME, WHEELS, followers, formation_offset
 from .csvwriter import BATCH as CSV_BATCH
 from .csvwriter import format_rows
-from .outdir import atomic_write_text
+from .atomic import atomic_file, atomic_write_text, temporary_pattern
 from .status import RunStatus
 from .system import Component, Connection, System
 
@@ -279,12 +278,10 @@ def _json_safe(obj):
 def write_csv(result, path: Path) -> None:
     """``results.csv``: ``time``, then one column per ``instance.variable``; written to a temporary name and
     renamed into place, so the file is either the whole new one or not there."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as fh:
+    with atomic_file(path, newline="") as fh:
         fh.write(",".join(["time", *result.columns]) + "\n")
         for start in range(0, len(result.data), CSV_BATCH):
             fh.write(format_rows(np.asarray(result.data[start:start + CSV_BATCH], dtype=float)))
-    os.replace(tmp, path)
 
 
 #: The files one run writes into its folder (``figures`` is a folder of PNG files).
@@ -292,7 +289,7 @@ RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 
 
 #: The temporary names under which a run writes its files (``.results.csv.<pid>.tmp`` ...): a killed run leaves them.
-TEMPORARY = tuple(f".{n}.*.tmp" for n in RUN_FILES if n != "figures")  # (figures/ goes whole)
+TEMPORARY = tuple(temporary_pattern(n) for n in RUN_FILES if n != "figures")  # (figures/ goes whole)
 
 
 def _recorded_files(manifest: Path) -> list[str] | None:

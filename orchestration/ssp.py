@@ -10,13 +10,12 @@ only: libcosim rejects system-level connectors); the SI units; and the ``Default
 
 from __future__ import annotations
 
-import contextlib
-import os
 import zipfile
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
+from .atomic import atomic_file
 from .system import System, interface
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -114,18 +113,9 @@ def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None 
     paths = ensure_built(fmu_dir)
     # written under a temporary name beside it, flushed and renamed into place: a full disk or a kill during the
     # write leaves the archive that was there (or none), never a truncated one
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
-                z.writestr("SystemStructure.ssd", system_structure(system))
-                for fmu in sorted({c.fmu for c in system.components}):
-                    z.write(paths[fmu], f"resources/{fmu}.fmu")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
+    with atomic_file(out, "wb") as fh:
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", system_structure(system))
+            for fmu in sorted({c.fmu for c in system.components}):
+                z.write(paths[fmu], f"resources/{fmu}.fmu")
     return out

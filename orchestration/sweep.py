@@ -47,7 +47,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from .interrupt import in_main_thread
-from .outdir import atomic_write_text
+from .atomic import atomic_write_text
 from .progress import Progress
 
 @dataclass(frozen=True)
