@@ -31,7 +31,7 @@ def _build_fmus(args) -> int:
     if args.cross_check:
         from fmpy.cross_check.validate_vendor_repo import validate_repo
 
-        from .crosscheck import write_tree
+        from orchestration.campaigns.crosscheck import write_tree
 
         for folder in write_tree(args.cross_check, args.out):
             print(folder)
@@ -42,7 +42,7 @@ def _build_fmus(args) -> int:
 
 
 def _system_from_args(args):
-    from .scenarios import resolve
+    from orchestration.systems.scenarios import resolve
 
     system = resolve(args.scenario)
     if getattr(args, "controller", None):
@@ -57,9 +57,11 @@ def _progress(args) -> bool | None:
 
 
 def _run(args) -> int:
-    from . import interrupt, outdir
-    from .master import run
-    from .results import RUN_FILES, summary_lines, write_run
+    from orchestration import interrupt
+    from orchestration.loop.master import run
+    from orchestration.results import outdir
+    from orchestration.results.files import RUN_FILES, write_run
+    from orchestration.results.summary import summary_lines
 
     try:
         system = _system_from_args(args)
@@ -115,7 +117,7 @@ def _os_error(exc: OSError) -> str:
 
 def _output_every(system, interval: float | None) -> int:
     """``--output-interval`` as a whole number of base steps (an error unless it is a multiple of h)."""
-    from .system import base_steps
+    from orchestration.systems.system import base_steps
 
     if interval is None:
         return 1
@@ -128,7 +130,7 @@ def _output_every(system, interval: float | None) -> int:
 
 def _keep_every(system, every: int) -> int:
     """Rows kept in memory for the figures: every ``every``-th, thinned to about FIGURE_ROWS."""
-    from .master import FIGURE_ROWS
+    from orchestration.loop.master import FIGURE_ROWS
 
     return max(every, -(-system.n_steps // FIGURE_ROWS))
 
@@ -141,7 +143,7 @@ def _check_disk(system, every: int, out: Path) -> None:
     """Refuse a run whose results.csv would not fit on the output folder's disk."""
     import shutil
 
-    from .system import record_width
+    from orchestration.systems.system import record_width
 
     n_rows = system.n_steps // every + 2
     width = record_width(system)
@@ -154,8 +156,9 @@ def _check_disk(system, every: int, out: Path) -> None:
 
 
 def _compare(args) -> int:
-    from . import interrupt, outdir
-    from .compare import COMPARE_FILES, COMPARE_MANIFEST, compare
+    from orchestration import interrupt
+    from orchestration.paper.compare import COMPARE_FILES, COMPARE_MANIFEST, compare
+    from orchestration.results import outdir
 
     out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
@@ -179,8 +182,8 @@ def _compare(args) -> int:
 
 
 def _plot(args) -> int:
-    from .figures import write_run_figures
-    from .results import RunFilesError, load_run
+    from orchestration.results.figures import write_run_figures
+    from orchestration.results.files import RunFilesError, load_run
 
     try:
         result = load_run(args.run_dir)
@@ -194,8 +197,8 @@ def _plot(args) -> int:
 
 
 def _export_ssp(args) -> int:
-    from .scenarios import resolve
-    from .ssp import export_ssp
+    from orchestration.systems.scenarios import resolve
+    from orchestration.systems.ssp import export_ssp
 
     try:
         system = resolve(args.scenario)
@@ -211,7 +214,7 @@ def _export_ssp(args) -> int:
 
 
 def _sweep(args) -> int:
-    from .sweep import SpecError, load_spec, sweep
+    from orchestration.campaigns.sweep import SpecError, load_spec, sweep
 
     try:
         spec = load_spec(args.spec)
@@ -245,7 +248,7 @@ def _sweep(args) -> int:
 
 
 def _bench(args) -> int:
-    from .bench import main as bench_main
+    from orchestration.campaigns.bench import main as bench_main
 
     return bench_main(args.quick, args.json, args.fmu_dir, long=args.long)
 
@@ -274,7 +277,7 @@ def _version() -> str:
 
 
 def _scenario_help(what: str) -> str:
-    from .scenarios import BUILT_IN, describe
+    from orchestration.systems.scenarios import BUILT_IN, describe
 
     return f"{what}: " + "; ".join(f"{name} ({describe(name)})" for name in BUILT_IN)
 
@@ -287,8 +290,7 @@ def _fmu_dir_option(p) -> None:
 
 def _run_options(p, engines) -> None:
     from mwmr_blocks.qp import BACKENDS
-
-    from .system import COUPLINGS
+    from orchestration.systems.system import COUPLINGS
 
     p.add_argument("--engine", choices=engines, default="fmpy",
                    help="fmpy: the FMUs through FMPy (default); direct: the blocks in-process, no FMU"
@@ -417,7 +419,7 @@ def _raise_terminated(signum, frame):
 
 def main(argv: list[str] | None = None) -> int:
     args = make_parser().parse_args(argv)
-    from .interrupt import exit_code, in_main_thread
+    from orchestration.interrupt import exit_code, in_main_thread
 
     previous = signal.getsignal(signal.SIGTERM)
     if in_main_thread():

@@ -6,7 +6,7 @@ import pytest
 
 from fmus import FMU_NAMES
 from fmus.build import build_all
-from orchestration.fmu import FMUArchive
+from orchestration.loop.fmu import FMUArchive
 
 
 @pytest.fixture(scope="session")

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.paper_values import CONTROLLERS
+from orchestration.loop.master import run
+from orchestration.paper.values import CONTROLLERS
 from tests.golden import regenerate as golden
 
 #: Tolerance, relative to max(1, |golden value|).

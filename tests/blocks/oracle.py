@@ -11,7 +11,13 @@ import numpy as np
 
 from mwmr_blocks.dynamics import friction_matrix, mass_matrix
 from mwmr_blocks.kinematics import jacobian, jacobian_pinv
-from mwmr_blocks.params import ControllerParams, DisturbanceParams, LeaderParams, PlantParams, RobotParams
+from mwmr_blocks.params import (
+    ControllerParams,
+    DisturbanceParams,
+    LeaderParams,
+    PlantParams,
+    RobotParams,
+)
 
 
 def rot(theta: float) -> np.ndarray:

@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from mwmr_blocks import ControllerParams, DisturbanceParams, Plant, PlantParams, WheelController
+from mwmr_blocks import (
+    ControllerParams,
+    DisturbanceParams,
+    Plant,
+    PlantParams,
+    WheelController,
+)
 from mwmr_blocks.controllers import E1, F_HAT, TAU
 from mwmr_blocks.kinematics import jacobian_pinv
 from mwmr_blocks.plant import WHEELS

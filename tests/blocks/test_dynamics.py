@@ -6,7 +6,15 @@ from scipy.linalg import expm
 
 from mwmr_blocks import DisturbanceParams, ESOParams, RobotParams
 from mwmr_blocks.controllers import ESO
-from mwmr_blocks.dynamics import Disturbance, friction_matrix, integrate, mass_matrix, matvec4, rows, saturate
+from mwmr_blocks.dynamics import (
+    Disturbance,
+    friction_matrix,
+    integrate,
+    mass_matrix,
+    matvec4,
+    rows,
+    saturate,
+)
 
 ROBOT = RobotParams()
 

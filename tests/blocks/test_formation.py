@@ -2,7 +2,13 @@
 
 import numpy as np
 
-from mwmr_blocks.formation import discretize, linear_model, relative_rate, relative_state, stacked_linear_model
+from mwmr_blocks.formation import (
+    discretize,
+    linear_model,
+    relative_rate,
+    relative_state,
+    stacked_linear_model,
+)
 from mwmr_blocks.kinematics import world_velocity
 
 H = 1e-6

@@ -4,8 +4,16 @@ on random states and inputs, to round-off (1e-12 relative)."""
 import numpy as np
 import pytest
 
-from mwmr_blocks import (ControllerParams, DisturbanceParams, Leader, LeaderParams, Plant, PlantParams,
-                         RobotParams, WheelController)
+from mwmr_blocks import (
+    ControllerParams,
+    DisturbanceParams,
+    Leader,
+    LeaderParams,
+    Plant,
+    PlantParams,
+    RobotParams,
+    WheelController,
+)
 
 from . import oracle
 

@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from mwmr_blocks import RobotParams
-from mwmr_blocks.kinematics import constraint_residual, jacobian, jacobian_pinv, world_velocity
+from mwmr_blocks.kinematics import (
+    constraint_residual,
+    jacobian,
+    jacobian_pinv,
+    world_velocity,
+)
 
 
 def rotation(theta: float) -> np.ndarray:

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from mwmr_blocks import Leader, LeaderParams
-from mwmr_blocks import metrics
+from mwmr_blocks import Leader, LeaderParams, metrics
 
 
 def test_paper_leader_follows_closed_form():

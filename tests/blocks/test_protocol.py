@@ -5,8 +5,16 @@ import json
 import numpy as np
 import pytest
 
-from mwmr_blocks import (ControllerParams, FormationMPC, Leader, MPCParams, Plant, WheelController,
-                         state_from_json, state_to_json)
+from mwmr_blocks import (
+    ControllerParams,
+    FormationMPC,
+    Leader,
+    MPCParams,
+    Plant,
+    WheelController,
+    state_from_json,
+    state_to_json,
+)
 from mwmr_blocks.qp import STATUS_SOLVED
 
 

@@ -6,7 +6,7 @@ import math
 import random
 import sys
 
-from orchestration.fmu import ComponentError, FMUArchive, FMUComponent
+from orchestration.loop.fmu import ComponentError, FMUArchive, FMUComponent
 
 BAD_REALS = (0.0, math.nan, math.inf, 1e308, -5.0)
 BAD_TIMES = (0.0, 0.1, -1.0, 1e300)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from orchestration.fmu import FMUComponent
+from orchestration.loop.fmu import FMUComponent
 
 
 class Driven:

@@ -12,7 +12,7 @@ import gc
 import json
 import sys
 
-from orchestration.fmu import FMUArchive, FMUComponent
+from orchestration.loop.fmu import FMUArchive, FMUComponent
 
 #: Cycles between two RSS samples.
 EVERY = 10

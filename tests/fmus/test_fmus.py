@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 from fmus import FMU_NAMES
 from fmus.build import is_stale, private_package, source_hash
 from fmus.models import model
-from orchestration.fmu import ComponentError
+from orchestration.loop.fmu import ComponentError
 
 # (FMU, non-default parameters, step size, how to build the equivalent block)
 CASES = {
@@ -194,7 +194,7 @@ def test_nan_input_is_an_error_status_naming_the_variable(fmu, drive):
     ("WheelController", "eso_kz1", -20.0), ("MecanumLeader", "kind", "circle"),
 ])
 def test_bad_parameter_fails_initialisation_naming_it(fmu, name, value, archives):
-    from orchestration.fmu import FMUComponent
+    from orchestration.loop.fmu import FMUComponent
 
     c = FMUComponent(archives[fmu], "bad")
     c.instantiate()
@@ -215,7 +215,7 @@ def test_bad_parameter_fails_initialisation_naming_it(fmu, name, value, archives
 
 @pytest.mark.parametrize("fmu", FMU_NAMES)
 def test_out_of_order_calls_get_error_statuses(fmu, archives):
-    from orchestration.fmu import FMUComponent
+    from orchestration.loop.fmu import FMUComponent
 
     c = FMUComponent(archives[fmu], "early")
     c.instantiate()
@@ -255,7 +255,7 @@ def test_failed_qp_logs_a_warning_and_uses_the_fallback(drive):
 
 def test_log_messages_reach_the_instance_that_sent_them(archives):
     """Each instance logs through the callbacks it was instantiated with, under its own name."""
-    from orchestration.fmu import FMUComponent
+    from orchestration.loop.fmu import FMUComponent
 
     ctrl = FMUComponent(archives["WheelController"], "routing_ctrl")
     leader = FMUComponent(archives["MecanumLeader"], "routing_leader")
@@ -327,7 +327,7 @@ def test_model_description_is_honest(fmu, fmu_paths):
 
 def test_errors_reach_a_host_that_switched_logging_off(archives):
     """FMPy's `fmpy simulate` instantiates with loggingOn = false: a refused call still says why."""
-    from orchestration.fmu import FMUComponent
+    from orchestration.loop.fmu import FMUComponent
 
     c = FMUComponent(archives["FormationMPC"], "quiet-host")
     c.instantiate(logging_on=False)

@@ -70,9 +70,9 @@ def test_the_back_end_list_is_the_registrys_everywhere():
     assert all(cls.name == n and cls.title for n, cls in qp.BACKENDS.items())
     description = model("FormationMPC").description
     assert all(cls.title in description for cls in qp.BACKENDS.values())
-    from orchestration.bench import BACKENDS as bench_rows
+    from orchestration.campaigns.bench import BACKENDS as bench_rows
+    from orchestration.campaigns.sweep import QUANTITIES
     from orchestration.cli import make_parser
-    from orchestration.sweep import QUANTITIES
 
     assert {qp.bench_variants()[row][0] for row in bench_rows} == set(names)
     assert QUANTITIES["qp"].choices() == names
@@ -90,7 +90,7 @@ def test_each_back_end_takes_its_options_from_the_mpc_parameters(name):
 
 
 def test_the_mpc_period_has_one_source():
-    from orchestration.scenarios import MPC_PERIOD, paper
+    from orchestration.systems.scenarios import MPC_PERIOD, paper
 
     assert MPC_PERIOD == MPCParams().Ts == model("FormationMPC").step_size
     system = paper()
@@ -100,8 +100,8 @@ def test_the_mpc_period_has_one_source():
 
 
 def test_a_system_changes_parameters_through_the_dataclasses():
-    from orchestration.scenarios import formation
-    from orchestration.system import Component
+    from orchestration.systems.scenarios import formation
+    from orchestration.systems.system import Component
 
     system = formation(2)
     by_name = system.with_params("WheelController", "controller", controller="smc")

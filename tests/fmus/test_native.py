@@ -24,7 +24,7 @@ import pytest
 
 from fmus import FMU_NAMES, native
 from fmus.build import BUILD_INFO
-from orchestration.fmu import FMUComponent
+from orchestration.loop.fmu import FMUComponent
 from tests.golden.regenerate import WALL_CLOCK
 
 ROOT = Path(__file__).resolve().parents[2]

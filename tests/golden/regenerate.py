@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.master import run
-from orchestration.paper_values import CONTROLLERS
-from orchestration.scenarios import resolve
+from orchestration.loop.master import run
+from orchestration.paper.values import CONTROLLERS
+from orchestration.systems.scenarios import resolve
 from tests.helpers import EXCLUDED
 
 HERE = Path(__file__).resolve().parent

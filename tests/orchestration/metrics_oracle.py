@@ -1,5 +1,5 @@
 """The metrics of a whole in-memory run computed at once with mwmr_blocks.metrics: the independent oracle of
-the streaming accumulator (orchestration.results.MetricsAccumulator), which computes them chunk by chunk.
+the streaming accumulator (orchestration.results.metrics.MetricsAccumulator), which computes them chunk by chunk.
 This is the array-based implementation the project used before the accumulator."""
 
 import math
@@ -8,7 +8,7 @@ import numpy as np
 
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
-from orchestration.chains import SETTLING_TIME, WHEELS, formation_error, sampled
+from orchestration.systems.chains import SETTLING_TIME, WHEELS, formation_error, sampled
 
 
 def wheel_matrix(result, instance: str, prefix: str, sep: str = "", shift: bool = False) -> np.ndarray:

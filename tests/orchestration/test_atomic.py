@@ -2,7 +2,12 @@
 
 import pytest
 
-from orchestration.atomic import atomic_file, atomic_write_text, temporary_name, temporary_pattern
+from orchestration.atomic import (
+    atomic_file,
+    atomic_write_text,
+    temporary_name,
+    temporary_pattern,
+)
 
 
 def test_a_write_replaces_the_file_whole(tmp_path):

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from orchestration import cli
-from orchestration.figures import RUN_FIGURES, run_figures
-from orchestration.master import run
-from orchestration.progress import Progress
-from orchestration.chains import followers, formation_error
-from orchestration.results import load_run, write_run
-from orchestration.scenarios import BUILT_IN, formation
+from orchestration.loop.master import run
+from orchestration.loop.progress import Progress
+from orchestration.results.figures import RUN_FIGURES, run_figures
+from orchestration.results.files import load_run, write_run
+from orchestration.systems.chains import followers, formation_error
+from orchestration.systems.scenarios import BUILT_IN, formation
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker
 pytestmark = pytest.mark.xdist_group("test_cli")
@@ -126,7 +126,7 @@ class _Pipe:
 
 
 def test_progress_prints_lines_when_not_on_a_terminal_and_nothing_when_quiet(monkeypatch):
-    import orchestration.progress as P
+    import orchestration.loop.progress as P
 
     monkeypatch.setattr(P, "LINE_INTERVAL", 0.0)
     pipe = _Pipe()

@@ -84,7 +84,7 @@ def test_bad_inputs_exit_2_with_a_message_and_no_traceback(paths, capsys):
 
 def test_a_utf8_bom_is_no_error(tmp_path):
     """Some editors start a file with a UTF-8 byte-order mark: a sweep spec or a system file reads all the same."""
-    from orchestration.sweep import load_spec
+    from orchestration.campaigns.sweep import load_spec
 
     spec = tmp_path / "bom.toml"
     spec.write_bytes(b"\xef\xbb\xbf" + b"[sweep]\nname = 'bom'\nbase = 'paper'\nsamples = 1\n[vary]\n"

@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.scenarios import formation, paper
+from orchestration.loop.master import run
+from orchestration.systems.scenarios import formation, paper
 
 from ..helpers import comparable
 

@@ -5,9 +5,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.scenarios import paper, resolve
-from orchestration.ssp import export_ssp
+from orchestration.loop.master import run
+from orchestration.systems.scenarios import paper, resolve
+from orchestration.systems.ssp import export_ssp
 
 pytest.importorskip("libcosimpy")
 

@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.results import compute_metrics
-from orchestration.scenarios import paper
-from orchestration.system import Component
+from orchestration.loop.master import run
+from orchestration.results.metrics import compute_metrics
+from orchestration.systems.scenarios import paper
+from orchestration.systems.system import Component
 
 from ..helpers import comparable as _comparable
 
@@ -92,8 +92,8 @@ def test_unstable_loop_ends_diverged_not_ok(archives):
 
 
 def test_divergence_bounds_are_configurable(tmp_path):
-    from orchestration.divergence import Bounds
-    from orchestration.system import SystemError_, load
+    from orchestration.loop.divergence import Bounds
+    from orchestration.systems.system import SystemError_, load
 
     spec = tmp_path / "s.toml"
     body = ('[system]\nstop_time = 1.0\n\n[divergence]\nBOUNDS\n\n[[components]]\nname = "p"\nfmu = "MecanumPlant"\n'
@@ -106,8 +106,8 @@ def test_divergence_bounds_are_configurable(tmp_path):
 
 
 def test_bad_parameters_and_loose_inputs_are_refused_before_any_fmu(monkeypatch):
-    from orchestration import fmu as fmu_module
-    from orchestration.system import SystemError_
+    from orchestration.loop import fmu as fmu_module
+    from orchestration.systems.system import SystemError_
 
     def never(*args, **kwargs):
         raise AssertionError("an FMU was instantiated")
@@ -189,7 +189,7 @@ def test_cli_run_input_errors_exit_2_before_running(tmp_path, fmu_paths):
 
 
 def test_interrupt_keeps_the_partial_result(monkeypatch):
-    from orchestration.engines import direct
+    from orchestration.loop.engines import direct
 
     calls = {"n": 0}
     original = direct.DirectRuntime.step
@@ -211,8 +211,8 @@ def test_an_engine_that_fails_before_its_initial_values_keeps_the_rows_it_steppe
     and fails before: the partial result still has the initial row (NaN where unknown) and every row stepped."""
     import dataclasses
 
-    from orchestration import master
-    from orchestration.engines import Engine, StepFailure
+    from orchestration.loop import master
+    from orchestration.loop.engines import Engine, StepFailure
 
     system = paper().with_overrides(stop_time=1.0)
 
@@ -248,7 +248,7 @@ def test_an_engine_that_fails_before_its_initial_values_keeps_the_rows_it_steppe
 def test_the_bounds_are_checked_at_least_every_tenth_of_a_second(h, every):
     """The README's rate: at most 0.1 s of simulated time between two checks of the formation and torque bounds,
     whatever the base step (it was every 10 communication points: 1 s at h = 0.1 s)."""
-    from orchestration.divergence import CHECK_PERIOD, check_every
+    from orchestration.loop.divergence import CHECK_PERIOD, check_every
 
     assert check_every(h) == every
     assert every * h <= CHECK_PERIOD * (1 + 1e-9) or every == 1
@@ -258,7 +258,7 @@ def test_the_bounds_are_checked_at_least_every_tenth_of_a_second(h, every):
 def test_qp_failed_samples_counts_mpc_samples_not_rows():
     """An MPC whose QP is infeasible at every sample (a state bound no input can meet): 10 s at h = 0.01 s with
     Ts = 0.1 s is exactly 100 failed samples (it counted 1000 rows)."""
-    from orchestration.scenarios import paper
+    from orchestration.systems.scenarios import paper
 
     system = paper().with_overrides(stop_time=10.0, parameters_by_fmu={"FormationMPC": {"x_min_2": 5.0}})
     r = run(system, engine="direct", progress=False)
@@ -273,8 +273,9 @@ def test_failed_qp_reasons_reach_the_run_files_and_the_summary(engine, archives,
     run.json and metrics.json, and the summary says so."""
     import json
 
-    from orchestration.results import summary_lines, write_run
-    from orchestration.scenarios import paper
+    from orchestration.results.files import write_run
+    from orchestration.results.summary import summary_lines
+    from orchestration.systems.scenarios import paper
 
     system = paper().with_overrides(stop_time=1.0, parameters_by_fmu={"FormationMPC": {"x_min_2": 5.0}})
     r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
@@ -290,7 +291,7 @@ def test_failed_qp_reasons_reach_the_run_files_and_the_summary(engine, archives,
 
 
 def test_a_run_status_is_read_by_attribute_and_round_trips_through_its_mapping():
-    from orchestration.status import Diverged, RunStatus
+    from orchestration.results.status import Diverged, RunStatus
 
     st = RunStatus.from_exception(Diverged(1.5, "plant1.x", float("inf"), "not a finite number")).with_counts(150, 8000)
     assert (st.status, st.component, st.quantity, st.time, st.steps_done) == ("diverged", "plant1", "plant1.x", 1.5, 150)

@@ -5,11 +5,10 @@ metrics alone."""
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.chains import followers
-from orchestration.results import MetricsAccumulator, compute_metrics
-from orchestration.scenarios import formation, paper
-
+from orchestration.loop.master import run
+from orchestration.results.metrics import MetricsAccumulator, compute_metrics
+from orchestration.systems.chains import followers
+from orchestration.systems.scenarios import formation, paper
 from tests.golden.regenerate import WALL_CLOCK
 
 from .metrics_oracle import follower_metrics

@@ -1,4 +1,4 @@
-"""The run lock (orchestration.outdir.claim): one holder at a time whatever the timing, a killed run's lock taken
+"""The run lock (orchestration.results.outdir.claim): one holder at a time whatever the timing, a killed run's lock taken
 over and said so, a lock path that is no file refused without hanging."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from orchestration import outdir
+from orchestration.results import outdir
 
 #: Simultaneous claims per trial, and trials.
 CLAIMS, TRIALS = 8, 5

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from orchestration.compare import compare
-from orchestration.master import run
-from orchestration.paper_values import TABLE2, TABLE3
-from orchestration.results import compute_metrics
-from orchestration.scenarios import resolve
+from orchestration.loop.master import run
+from orchestration.paper.compare import compare
+from orchestration.paper.values import TABLE2, TABLE3
+from orchestration.results.metrics import compute_metrics
+from orchestration.systems.scenarios import resolve
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker
 pytestmark = pytest.mark.xdist_group("test_paper")

@@ -10,9 +10,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from orchestration.master import run
-from orchestration.scenarios import paper
-from orchestration.ssp import export_ssp
+from orchestration.loop.master import run
+from orchestration.systems.scenarios import paper
+from orchestration.systems.ssp import export_ssp
 
 from ..helpers import EXCLUDED, comparable
 

@@ -4,7 +4,7 @@ import csv
 
 import pytest
 
-from orchestration.sweep import SpecError, expand, spec_from_dict, sweep
+from orchestration.campaigns.sweep import SpecError, expand, spec_from_dict, sweep
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker
 pytestmark = pytest.mark.xdist_group("test_sweep")
@@ -60,9 +60,9 @@ def test_a_failing_case_is_recorded_and_the_others_finish(first_sweep):
     ok = [r for r in rows if r["status"] == "ok"]
     assert len(ok) == 7
     # a row holds its own case's metrics: rerun one case in-process (direct engine) and compare
-    from orchestration.master import run
-    from orchestration.results import compute_metrics
-    from orchestration.sweep import case_system
+    from orchestration.campaigns.sweep import case_system
+    from orchestration.loop.master import run
+    from orchestration.results.metrics import compute_metrics
 
     row = next(r for r in ok if float(r["mass_scale"]) == 1.1)
     case = {"mass_scale": 1.1, "disturbance_scale": float(row["disturbance_scale"]), "sample": 0}
@@ -156,7 +156,7 @@ def test_spec_errors_name_the_entry(data, expected):
 def test_example_spec_expands_to_300_cases():
     from pathlib import Path
 
-    from orchestration.sweep import load_spec
+    from orchestration.campaigns.sweep import load_spec
 
     spec = load_spec(Path(__file__).resolve().parents[2] / "examples" / "robustness.toml")
     cases = list(expand(spec))
@@ -199,7 +199,7 @@ def test_cli_sweep_input_errors_exit_2_and_all_failed_exits_1(tmp_path, fmu_dir,
 def test_cli_sweep_hands_its_options_to_the_sweep(tmp_path, monkeypatch, capsys):
     """Every option of `mwmr sweep` reaches sweep() as written (the runs themselves are tested above)."""
     from orchestration import cli
-    from orchestration import sweep as sweep_module
+    from orchestration.campaigns import sweep as sweep_module
 
     seen = {}
 
@@ -222,7 +222,13 @@ def test_a_huge_spec_is_refused_before_any_case_is_made(tmp_path):
     """2e8 cases: counted, not expanded (it used to end in MemoryError), and refused unless --limit is given."""
     import time as _time
 
-    from orchestration.sweep import MAX_CASES, SpecError, case_count, spec_from_dict, sweep
+    from orchestration.campaigns.sweep import (
+        MAX_CASES,
+        SpecError,
+        case_count,
+        spec_from_dict,
+        sweep,
+    )
 
     spec = spec_from_dict({"sweep": {"name": "huge", "base": "paper", "samples": 200_000_000},
                            "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}, "<test>")
@@ -236,8 +242,8 @@ def test_a_huge_spec_is_refused_before_any_case_is_made(tmp_path):
 def test_a_sweep_folder_is_locked_like_a_run_folder(tmp_path):
     import os
 
-    from orchestration import outdir
-    from orchestration.sweep import SWEEP_LOCK, spec_from_dict, sweep
+    from orchestration.campaigns.sweep import SWEEP_LOCK, spec_from_dict, sweep
+    from orchestration.results import outdir
 
     spec = spec_from_dict({"sweep": {"name": "locked", "base": "paper", "samples": 1},
                            "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}, "<test>")
@@ -252,7 +258,7 @@ def test_a_sweep_folder_is_locked_like_a_run_folder(tmp_path):
 
 
 def test_a_malformed_case_file_is_run_again_with_a_warning(tmp_path, capsys):
-    from orchestration.sweep import finished_rows
+    from orchestration.campaigns.sweep import finished_rows
 
     cases = tmp_path / "cases"
     cases.mkdir()

@@ -3,8 +3,8 @@
 
 import pytest
 
-from orchestration.scenarios import BUILT_IN, resolve
-from orchestration.system import SystemError_, load
+from orchestration.systems.scenarios import BUILT_IN, resolve
+from orchestration.systems.system import SystemError_, load
 
 GOOD = """
 [system]
@@ -104,7 +104,7 @@ def test_built_in_scenarios_are_valid(name):
     system = resolve(name)
     assert system.components and system.connections
     every_input = {(c.dst, c.dst_var) for c in system.connections}
-    from orchestration.system import interface
+    from orchestration.systems.system import interface
 
     for comp in system.components:
         for var, meta in interface(comp.fmu).items():
@@ -123,7 +123,7 @@ def test_validating_a_system_needs_no_pythonfmu():
     import subprocess
     import sys
 
-    code = ("import sys; from orchestration.scenarios import resolve; from orchestration.system import interface;"
+    code = ("import sys; from orchestration.systems.scenarios import resolve; from orchestration.systems.system import interface;"
             "resolve('formation'); interface('FormationMPC');"
             "bad = [m for m in ('pythonfmu', 'fmus.adapter') if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -154,8 +154,8 @@ def test_the_model_table_is_what_the_fmus_declare(fmu_paths):
 @pytest.mark.parametrize("stop", [0.004, 2.0051, 0.015])
 def test_a_stop_time_that_is_no_whole_number_of_steps_is_refused(stop):
     """Before anything runs (it used to be rounded: 0.004 s was a 0-step run reported ok)."""
-    from orchestration.scenarios import paper
-    from orchestration.system import validate
+    from orchestration.systems.scenarios import paper
+    from orchestration.systems.system import validate
 
     with pytest.raises(SystemError_, match=rf"system.stop_time: {stop!r} is not a whole number of base steps h = 0.01"):
         validate(paper().with_overrides(stop_time=stop))
@@ -165,8 +165,8 @@ def test_a_stop_time_that_is_no_whole_number_of_steps_is_refused(stop):
 def test_a_plant_step_beyond_its_stability_limit_is_refused_before_the_run():
     import dataclasses
 
-    from orchestration.scenarios import paper
-    from orchestration.system import validate
+    from orchestration.systems.scenarios import paper
+    from orchestration.systems.system import validate
 
     system = paper()
     slow = dataclasses.replace(system, components=[dataclasses.replace(c, step=30.0) if c.fmu == "MecanumPlant" else c

@@ -153,10 +153,10 @@ def test_a_failed_csv_writer_loses_no_row_and_says_so(tmp_path, monkeypatch, kil
     """The results.csv writer process dies during a run (at its first, second or third chunk): the run writes the
     rows it had not written itself and goes on; results.csv holds every recorded row (equal, byte for byte, to a
     run whose writer lived) although the run kept only every 10th row in memory; run.json says what happened."""
-    from orchestration import record as R
-    from orchestration.master import run
-    from orchestration.results import write_run
-    from orchestration.scenarios import paper
+    from orchestration.loop.master import run
+    from orchestration.results import record as R
+    from orchestration.results.files import write_run
+    from orchestration.systems.scenarios import paper
 
     system = paper().with_overrides(stop_time=25.0)  # 2,500 rows: three chunks
     ref_dir = tmp_path / "ref"
@@ -198,9 +198,9 @@ def test_a_full_disk_ends_the_run_failed_and_keeps_the_rows_written(tmp_path, mo
 
     import numpy as np
 
-    from orchestration import record as R
-    from orchestration.master import run
-    from orchestration.scenarios import paper
+    from orchestration.loop.master import run
+    from orchestration.results import record as R
+    from orchestration.systems.scenarios import paper
 
     original, calls = R.CSVWriter.write, {"n": 0, "fmt": 0}
 
@@ -236,16 +236,17 @@ def test_a_full_disk_ends_the_run_failed_and_keeps_the_rows_written(tmp_path, mo
 def test_the_cli_says_in_one_line_when_the_run_files_cannot_be_written(tmp_path, monkeypatch, capsys):
     import errno
 
-    from orchestration import cli, results
+    from orchestration import cli
+    from orchestration.results import files
 
-    real = results.atomic_write_text
+    real = files.atomic_write_text
 
     def full(path, text):
         if path.name == "run.json":
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, text)
 
-    monkeypatch.setattr(results, "atomic_write_text", full)
+    monkeypatch.setattr(files, "atomic_write_text", full)
     out = tmp_path / "o"
     code = cli.main(["run", "paper", "--engine", "direct", "--stop-time", "1", "--out", str(out), "--no-figures",
                      "--quiet"])
@@ -256,7 +257,7 @@ def test_the_cli_says_in_one_line_when_the_run_files_cannot_be_written(tmp_path,
 
 
 def test_a_later_run_removes_the_temporary_files_of_a_killed_one(tmp_path):
-    from orchestration import outdir
+    from orchestration.results import outdir
 
     for name in (".results.csv.4242.tmp", ".run.json.4242.tmp", ".metrics.json.77.tmp"):
         (tmp_path / name).write_text("left by a killed run")
@@ -316,9 +317,9 @@ def test_a_stalled_csv_writer_is_taken_over(tmp_path, monkeypatch):
     writes every row itself and ends ok, saying so (it used to wait for the writer forever, Ctrl-C included)."""
     import signal as _signal
 
-    from orchestration import record as R
-    from orchestration.master import run
-    from orchestration.scenarios import paper
+    from orchestration.loop.master import run
+    from orchestration.results import record as R
+    from orchestration.systems.scenarios import paper
 
     monkeypatch.setattr(R, "WRITER_STALL_S", 1.0)
     original = R.CSVWriter.__init__
@@ -345,9 +346,9 @@ def test_ctrl_c_while_the_csv_writer_is_stalled_stops_the_run_at_once(tmp_path, 
     import time as _time
 
     from orchestration import interrupt
-    from orchestration import record as R
-    from orchestration.master import run
-    from orchestration.scenarios import paper
+    from orchestration.loop.master import run
+    from orchestration.results import record as R
+    from orchestration.systems.scenarios import paper
 
     monkeypatch.setattr(R, "WRITER_STALL_S", 60.0)
     original = R.CSVWriter.__init__

@@ -1,0 +1,379 @@
+"""``mwmr bench``: MPC solve speed per QP back end, co-simulation overhead, scaling with followers.
+
+Everything is measured side by side in one run on this machine; the figures are medians and 99th
+percentiles over repeats.  Nothing here asserts a time: the test suite runs ``--quick`` as a smoke test.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mwmr_blocks.mpc import FormationMPC, build_problem, constant_data
+from mwmr_blocks.params import MPCParams
+from mwmr_blocks.qp import bench_variants
+from mwmr_blocks.qp import make_backend as mk
+
+#: Back ends measured, from the registry (:func:`mwmr_blocks.qp.bench_variants`): each back end, the cvxpy reference
+#: as ``cvxpy-osqp`` and ``cvxpy-clarabel`` (either solver).
+BACKENDS = tuple(bench_variants())
+SIZES = (1, 4, 16, 64)
+QUICK_SIZES = (1, 4)
+SCALING = (1, 2, 4, 8, 16, 32)
+QUICK_SCALING = (1, 2, 4)
+#: Followers of the real-time benchmark (formation scenario, h = 0.01 s, both engines side by side).
+FOLLOWERS = (1, 8, 32, 64, 128)
+QUICK_FOLLOWERS = (1, 8)
+#: Simulated time of each followers run, s.
+FOLLOWERS_STOP = 5.0
+QUICK_FOLLOWERS_STOP = 0.5
+#: Simulated time of each scaling run, s (the full paper scenario is 80 s).
+SCALING_STOP = 10.0
+QUICK_SCALING_STOP = 1.0
+QUICK_PAPER_STOP = 5.0
+#: Repeats of the paper scenario per engine (medians are reported).
+PAPER_REPEATS = 5
+#: QPs measured per size (the first ones of the paper sequence): the large stacked problems are slow in
+#: the reference back ends, so they are timed on fewer samples (their p99 is then close to their max).
+SAMPLES_PER_SIZE = {1: None, 4: None, 16: 200, 64: 50}
+
+
+def make_backend(name: str):
+    """The back end of benchmark row ``name`` (:data:`BACKENDS`)."""
+    backend, kwargs = bench_variants()[name]
+    return mk(backend, **kwargs)
+
+
+def paper_qp_sequence(stop_time: float | None = None) -> list[tuple]:
+    """(formation state, u(k-1), leader velocity) of every MPC sample of the paper scenario (direct engine)."""
+    from orchestration.loop.master import run
+    from orchestration.systems.chains import sampled
+    from orchestration.systems.scenarios import paper
+
+    system = paper()
+    if stop_time is not None:
+        system = system.with_overrides(stop_time=stop_time)
+    r = run(system, engine="direct", progress=False)
+    ratio = system.ratio(system.component("mpc1"))  # base steps per MPC sample (Ts / h)
+    rows = range(0, len(r.time) - 1, ratio)
+    x = np.column_stack([sampled(r, f"mpc1.{v}") for v in ("lx", "ly", "theta_e")])
+    u = np.column_stack([sampled(r, f"mpc1.u{i}") for i in (1, 2, 3)])
+    v = np.column_stack([r[f"leader.{c}"] for c in ("vx", "vy", "omega")])
+    seq = []
+    for k in rows:
+        u_prev = u[k - ratio] if k >= ratio else np.zeros(3)
+        seq.append((x[k], u_prev, v[k]))
+    return seq
+
+
+def _stats(samples_s: list[float]) -> dict:
+    us = np.asarray(samples_s) * 1e6
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "count": int(len(us))}
+
+
+def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
+    """MPC step time (QP build + solve, warm-started along the sequence) per back end and size.
+
+    Size n: the stacked problem (17) of n followers (``stacked``) and n per-follower problems
+    (``separate``); follower 1 is the paper's follower, the others it with seeded perturbations of its state
+    (before 2026-12-15 follower 1 was perturbed too: OSQP then needs about 50 ADMM iterations per QP instead of
+    25, as a state that does not lie on the paper's trajectory makes the warm start worse)."""
+    params = MPCParams()
+    rng = np.random.default_rng(seed)
+    out: dict = {}
+    for name in backends:
+        out[name] = {}
+        for n in sizes:
+            pert = rng.normal(scale=0.01, size=(n, 3))
+            pert[0] = 0.0  # follower 1 is the paper's follower (so n = 1 times the paper's own QPs)
+            stacked_b = make_backend(name)
+            single = FormationMPC(params, backend=make_backend(name))  # one follower's QP as the block solves it
+            constants = constant_data(params, n)
+            t_stacked, t_sep = [], []
+            warm_s = (np.zeros(0), np.zeros(0))
+            warm = [(np.zeros(0), np.zeros(0))] * n
+            limit = SAMPLES_PER_SIZE.get(n)
+            for x, u_prev, v_l in sequence[:limit]:
+                xs = (x[None, :] + pert).reshape(-1)
+                us = np.tile(u_prev, n)
+                t0 = time.perf_counter()
+                res = stacked_b.solve(build_problem(params, xs, us, v_l, n, constants), *warm_s)
+                t_stacked.append(time.perf_counter() - t0)
+                warm_s = (res.primal, res.dual)
+                t0 = time.perf_counter()
+                for i in range(n):
+                    res = single.solve_qp(xs[3 * i:3 * i + 3], u_prev, v_l, *warm[i])
+                    warm[i] = (res.primal, res.dual)
+                t_sep.append(time.perf_counter() - t0)
+            out[name][str(n)] = {**_stats(t_stacked), "separate": _stats(t_sep)}
+    # ratio to cvxpy (the OSQP-backed cvxpy reference), side by side
+    ref = out.get("cvxpy-osqp") or out.get("cvxpy-clarabel")
+    if ref:
+        for name in out:
+            for n in out[name]:
+                out[name][n]["speedup_vs_cvxpy"] = ref[n]["median"] / out[name][n]["median"]
+    return out
+
+
+#: Simulated seconds of the untimed warm-up run of each engine before the paper scenario is timed (ten MPC samples).
+WARMUP_S = 1.0
+
+
+def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) -> dict:
+    """The paper scenario with the FMU and the direct engine, side by side, and where the time goes."""
+    from orchestration.loop.master import prepare_archives, run
+    from orchestration.systems.scenarios import paper
+
+    system = paper() if stop_time is None else paper().with_overrides(stop_time=stop_time)
+    ratio = system.ratio(system.component("mpc1"))  # base steps per MPC sample (Ts / h)
+    archives = prepare_archives(system, fmu_dir)
+    try:
+        # warm-up, untimed: the first run of a process imports scipy.sparse and sets OSQP up at its first MPC
+        # sample, inside the stepping loop; whichever engine ran first would be charged with it
+        warm = system.with_overrides(stop_time=system.start_time + WARMUP_S)
+        for engine in ("fmpy", "direct"):
+            run(warm, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+        walls = {"fmpy": [], "direct": []}
+        loops = {"fmpy": [], "direct": []}
+        for _ in range(repeats):
+            for engine in ("fmpy", "direct"):
+                r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+                if not r.ok:
+                    raise RuntimeError(f"benchmark run failed: {r.status}")
+                walls[engine].append(r.wall_time)
+                loops[engine].append(r.loop_time)
+                if engine == "direct":
+                    # the MPC's value of sample k is recorded one MPC step later: rows ratio, 2 ratio, ...
+                    qp_time = float(np.sum(r["mpc1.qp_solve_time"][ratio::ratio]))
+    finally:
+        for a in archives.values():
+            a.cleanup()
+    fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
+    sim = system.stop_time - system.start_time
+    return {
+        "component_steps": component_steps(system),
+        "fmpy_loop_s": float(np.median(loops["fmpy"])),
+        "direct_loop_s": float(np.median(loops["direct"])),
+        "repeats": repeats,
+        "fmpy_wall_s_all": walls["fmpy"],
+        "direct_wall_s_all": walls["direct"],
+        "simulated_s": sim,
+        "fmpy_wall_s": fmpy_wall,
+        "direct_wall_s": direct_wall,
+        "ratio": fmpy_wall / direct_wall,
+        "rtf": sim / fmpy_wall,
+        "rtf_direct": sim / direct_wall,
+        "profile_s": {
+            "fmi_calls": fmpy_wall - direct_wall,
+            "qp_build_and_solve": qp_time,
+            "block_math_and_master": direct_wall - qp_time,
+        },
+    }
+
+
+def component_steps(system) -> int:
+    """Component steps of a run of ``system``: each component steps every ``r``-th base step."""
+    return sum(system.n_steps // system.ratio(c) for c in system.components)
+
+
+def fmi_overhead_us(paper: dict) -> float:
+    """What the FMU engine adds per component step over the direct engine, microseconds: the difference of
+    the two stepping loops' medians over the component steps (the same blocks compute in both)."""
+    return (paper["fmpy_loop_s"] - paper["direct_loop_s"]) / paper["component_steps"] * 1e6
+
+
+def formation_runs(ns, stop_time: float, engines=("fmpy",), fmu_dir=None, **run_options):
+    """Yield ``(n, engine, result)`` of the formation scenario with ``n`` followers for every ``n`` of ``ns`` and
+    every engine, one set of extracted FMUs for all; a failed run raises (a benchmark of a failure means
+    nothing)."""
+    from orchestration.loop.master import prepare_archives, run
+    from orchestration.systems.scenarios import formation
+
+    archives = prepare_archives(formation(1), fmu_dir)
+    try:
+        for n in ns:
+            system = formation(n).with_overrides(stop_time=stop_time)
+            for engine in engines:
+                r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False,
+                        **run_options)
+                if not r.ok:
+                    raise RuntimeError(f"formation run n={n} ({engine}) failed: {r.status}")
+                yield n, engine, r
+    finally:
+        for a in archives.values():
+            a.cleanup()
+
+
+def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=None) -> dict:
+    """The formation scenario (h = 0.01 s) with n followers through both engines, side by side: the real-time
+    factor of the stepping loop (simulated time / loop wall time; loading and initialising n x 3 + 1
+    components is reported apart as ``setup_s``)."""
+    from orchestration.systems.scenarios import PAPER_STEP
+
+    out: dict = {}
+    for n, engine, r in formation_runs(ns, stop_time, ("fmpy", "direct"), fmu_dir,
+                                       keep_every=int(round(stop_time / PAPER_STEP))):
+        entry = out.setdefault(str(n), {"rtf": {}, "loop_s": {}, "setup_s": {}})
+        entry["rtf"][engine] = stop_time / r.loop_time
+        entry["loop_s"][engine] = r.loop_time
+        entry["setup_s"][engine] = r.wall_time - r.loop_time
+    return out
+
+
+def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir=None) -> dict:
+    """The formation scenario with n followers (FMU engine): wall time per simulated second."""
+    out = {str(n): {"wall_s": r.wall_time, "wall_per_sim_s": r.wall_time / stop_time}
+           for n, _, r in formation_runs(ns, stop_time, fmu_dir=fmu_dir)}
+    n = np.array([int(k) for k in out])
+    w = np.array([v["wall_per_sim_s"] for v in out.values()])
+    slope, intercept = np.polyfit(n, w, 1)
+    pred = slope * n + intercept
+    r2 = 1 - np.sum((w - pred) ** 2) / max(np.sum((w - w.mean()) ** 2), 1e-300)
+    fit = {"per_follower_s_per_sim_s": float(slope), "intercept_s_per_sim_s": float(intercept), "r2": float(r2)}
+    return out, fit
+
+
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    from orchestration.results.files import versions
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+            "versions": versions()}
+
+
+def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
+    # the co-simulation figures first, while the machine is fresh (on a shared VM, minutes of solver
+    # benchmarks measurably slow what follows), each engine alternating with the other over repeats
+    paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir, repeats=1 if quick else PAPER_REPEATS)
+    scaling, fit = bench_scaling(QUICK_SCALING if quick else SCALING, QUICK_SCALING_STOP if quick else SCALING_STOP,
+                                 fmu_dir)
+    followers = bench_followers(QUICK_FOLLOWERS if quick else FOLLOWERS,
+                                QUICK_FOLLOWERS_STOP if quick else FOLLOWERS_STOP, fmu_dir)
+    seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
+    mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
+    return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper,
+            "fmi_overhead_us_per_component_step": fmi_overhead_us(paper), "followers": followers,
+            "scaling": scaling, "scaling_fit": fit}
+
+
+def format_table(res: dict) -> str:
+    lines = ["MPC step (QP build + solve), microseconds; stacked = one QP of n followers, separate = n QPs",
+             f"{'backend':16s} {'n':>3s} {'median':>10s} {'p99':>10s} {'sep. median':>12s} {'x vs cvxpy':>10s}"]
+    for name, by_n in res["mpc_step_us"].items():
+        for n, s in by_n.items():
+            lines.append(f"{name:16s} {n:>3s} {s['median']:10.1f} {s['p99']:10.1f} {s['separate']['median']:12.1f} "
+                         f"{s.get('speedup_vs_cvxpy', float('nan')):10.1f}")
+    p = res["paper"]
+    lines += ["", f"paper scenario ({p['simulated_s']:g} s simulated): fmpy {p['fmpy_wall_s']:.2f} s, direct "
+              f"{p['direct_wall_s']:.2f} s, ratio {p['ratio']:.2f}, real-time factor {p['rtf']:.1f} (direct "
+              f"{p['rtf_direct']:.1f})",
+              "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()),
+              f"  FMI overhead: {res['fmi_overhead_us_per_component_step']:.2f} us per component step "
+              f"({p['component_steps']} component steps; stepping loops fmpy {p['fmpy_loop_s']:.3f} s, direct "
+              f"{p['direct_loop_s']:.3f} s)", "",
+              "followers (formation, h = 0.01 s): n -> real-time factor of the stepping loop, fmpy / direct"]
+    for n, s in res["followers"].items():
+        lines.append(f"  {n:>3s}: {s['rtf']['fmpy']:8.2f} / {s['rtf']['direct']:8.2f}   (setup {s['setup_s']['fmpy']:.1f} s"
+                     f" / {s['setup_s']['direct']:.1f} s)")
+    lines += ["", "scaling (formation, FMU engine): n -> wall per simulated second"]
+    for n, s in res["scaling"].items():
+        lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")
+    f = res["scaling_fit"]
+    lines.append(f"  linear fit: {f['per_follower_s_per_sim_s']:.4f} s/s per follower + {f['intercept_s_per_sim_s']:.4f}"
+                 f" s/s, R^2 = {f['r2']:.4f}")
+    return "\n".join(lines)
+
+
+#: Simulated lengths of the long-run benchmark (``mwmr bench --long``), s: the paper's 80 s, 1 h and 10 h.
+LONG_RUNS = (80.0, 3600.0, 36000.0)
+QUICK_LONG_RUNS = (8.0, 80.0)
+#: The cost of writing results.csv is measured (two more runs) up to this simulated length, s.
+WRITE_COST_MAX_STOP = 3600.0
+_PEAK_RSS_CHILD = ("import json, resource, sys, time; from orchestration.cli import main; t = time.perf_counter(); "
+                   "code = main(sys.argv[1:]); print(json.dumps({'exit': code, 'wall_s': time.perf_counter() - t, "
+                   "'peak_rss_bytes': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))")
+#: The master alone, with or without results.csv streamed (the same rows kept in memory either way).
+_RUN_CHILD = ("import json, sys; from pathlib import Path; from orchestration.cli import _keep_every; "
+              "from orchestration.loop.master import run; from orchestration.systems.scenarios import paper; "
+              "s = paper().with_overrides(stop_time=float(sys.argv[1])); csv = sys.argv[3] or None; "
+              "r = run(s, fmu_dir=sys.argv[2], progress=False, csv_path=Path(csv) if csv else None, "
+              "keep_every=_keep_every(s, 1)); print(json.dumps({'ok': r.ok, 'wall_s': r.wall_time}))")
+
+
+def _child(code: str, args: list[str]) -> dict:
+    """``code`` in a fresh Python process with ``args``; its last line of output, as JSON."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
+    try:
+        return json.loads(proc.stdout.splitlines()[-1])
+    except (IndexError, ValueError):
+        return {"exit": proc.returncode, "error": proc.stderr[-500:]}
+
+
+def bench_long_runs(stops=LONG_RUNS, fmu_dir=None, out_dir: Path | str | None = None) -> dict:
+    """The paper scenario through the FMUs for each simulated length: wall time and peak RSS of ``mwmr run``
+    (results.csv streamed at every step, metrics, figures), and the master alone with and without results.csv
+    streamed (the difference is what writing costs in wall time; its writer is a second process)."""
+    import tempfile
+
+    from fmus.build import ensure_built, resolve_fmu_dir
+
+    fmu_dir = str(resolve_fmu_dir(fmu_dir))
+    ensure_built(fmu_dir)
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="mwmr-long-", dir=out_dir) as tmp:
+        for stop in stops:
+            cli = _child(_PEAK_RSS_CHILD, ["run", "paper", "--stop-time", repr(stop), "--fmu-dir", fmu_dir, "--quiet",
+                                           "--out", f"{tmp}/cli"])
+            csv = f"{tmp}/cli/results.csv"
+            csv_mb = os.path.getsize(csv) / 2**20 if os.path.exists(csv) else 0.0
+            shutil.rmtree(f"{tmp}/cli", ignore_errors=True)
+            compare = stop <= WRITE_COST_MAX_STOP
+            with_csv = _child(_RUN_CHILD, [repr(stop), fmu_dir, f"{tmp}/results.csv"]) if compare else {}
+            without = _child(_RUN_CHILD, [repr(stop), fmu_dir, ""]) if compare else {}
+            Path(f"{tmp}/results.csv").unlink(missing_ok=True)
+            v = {"wall_s": cli.get("wall_s"), "peak_rss_mb": cli.get("peak_rss_bytes", 0) / 2**20, "csv_mb": csv_mb,
+                 "exit": cli.get("exit"), "run_wall_s_with_csv": with_csv.get("wall_s"),
+                 "run_wall_s_without_csv": without.get("wall_s")}
+            if with_csv.get("wall_s") and without.get("wall_s"):
+                v["csv_share_of_wall"] = (with_csv["wall_s"] - without["wall_s"]) / without["wall_s"]
+            out[f"{stop:g}"] = v
+    first = out[f"{stops[0]:g}"]["peak_rss_mb"]
+    for v in out.values():
+        v["peak_rss_ratio_to_first"] = v["peak_rss_mb"] / first if first else None
+    return out
+
+
+def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False) -> int:
+    if long:
+        res = {"machine": machine(), "long_runs": bench_long_runs(QUICK_LONG_RUNS if quick else LONG_RUNS, fmu_dir)}
+        for stop, v in res["long_runs"].items():
+            line = (f"paper {stop} s: mwmr run {v['wall_s']:.1f} s, peak RSS {v['peak_rss_mb']:.0f} MB "
+                    f"({v['peak_rss_ratio_to_first']:.2f} x the first), results.csv {v['csv_mb']:.0f} MB, exit {v['exit']}")
+            if v.get("run_wall_s_with_csv"):
+                line += (f"; master {v['run_wall_s_with_csv']:.1f} s with results.csv, "
+                         f"{v['run_wall_s_without_csv']:.1f} s without (writing +{100 * v['csv_share_of_wall']:.1f} %)")
+            print(line)
+        if json_path:
+            Path(json_path).write_text(json.dumps(res, indent=2))
+        return 0
+    res = bench(quick=quick, fmu_dir=fmu_dir)
+    print(format_table(res))
+    if json_path:
+        Path(json_path).write_text(json.dumps(res, indent=2))
+    return 0

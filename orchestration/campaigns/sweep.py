@@ -1,0 +1,506 @@
+"""``mwmr sweep``: Monte Carlo and parameter sweeps of co-simulations on dask.distributed.
+
+A spec (TOML) names a base scenario and the varied quantities, each either a grid (a list of values; the
+grids are crossed) or a seeded distribution (a table ``{ uniform = [lo, hi] }``, ``{ normal = [mean, sd] }``
+or ``{ choice = [...] }``, drawn once per sample)::
+
+    [sweep]
+    name = "robustness"
+    base = "paper"            # a built-in scenario or a system file
+    samples = 100             # draws of the distributions, each crossed with every grid point
+    seed = 2021
+    engine = "fmpy"           # or "direct"
+    stop_time = 80.0          # optional
+
+    [vary]
+    controller = ["eso-asmc", "ratsmc", "smc"]
+    mass_scale = { uniform = [0.7, 1.3] }
+
+The same spec always expands to the same cases (sample s draws from a generator seeded with ``(seed, s)``, so
+every grid point sees the same draws: paired comparisons).  Each case is an independent co-simulation run on
+a dask.distributed cluster: a LocalCluster by default, or an existing scheduler by address.  Every finished
+case is written at once to ``DIR/cases/<id>.json`` (atomically, by rename) and ``DIR/summary.csv`` is
+rewritten from them (atomically too): an interrupted sweep loses no finished case, and a rerun into the same
+DIR runs only the missing ones.  A case that fails (FMU error, exception, a worker that dies) is recorded
+with its error and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from orchestration.atomic import atomic_write_text
+from orchestration.interrupt import in_main_thread
+from orchestration.loop.progress import Progress
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A quantity a sweep varies: its kind (real, string, integer), what it changes, and how: every component of
+    model ``fmu`` gets the fields ``change(group, value)`` of its parameter group ``group`` (the model table's
+    dataclass, :meth:`orchestration.systems.system.Component.with_params`).  A string quantity's values are the choices of
+    the dataclass field ``field``."""
+
+    kind: str
+    doc: str
+    fmu: str | None = None
+    group: str | None = None
+    change: Callable[[Any, Any], dict] | None = None
+    field: str | None = None
+
+    def choices(self) -> tuple[str, ...] | None:
+        """The values a string quantity accepts, from its dataclass field (None: any)."""
+        if self.field is None:
+            return None
+        from fmus.models import model
+
+        cls = next(g.cls for g in model(self.fmu).groups if g.key == self.group)
+        return next(f.metadata["choices"] for f in dataclasses.fields(cls) if f.name == self.field)
+
+    def describe(self) -> str:
+        allowed = self.choices()
+        return f"{self.doc}: {', '.join(allowed)}" if allowed else self.doc
+
+
+#: Varied quantities by name.  Scales multiply the true plant parameters of each plant (the controllers keep the
+#: nominal ones: model mismatch); offsets add to the followers' initial state.
+QUANTITIES = {
+    "mass_scale": Quantity("real", "true robot mass m of every plant, times this", "MecanumPlant", "robot",
+                           lambda r, v: {"m": r.m * v}),
+    "inertia_scale": Quantity("real", "true yaw and wheel inertias Iz, Iw of every plant, times this", "MecanumPlant",
+                              "robot", lambda r, v: {"Iz": r.Iz * v, "Iw": r.Iw * v}),
+    "friction_scale": Quantity("real", "true viscous friction lambda of every plant, times this", "MecanumPlant",
+                               "robot", lambda r, v: {"lam": r.lam * v}),
+    "disturbance_scale": Quantity("real", "disturbance amplitude of every plant, times this (1 = the paper's)",
+                                  "MecanumPlant", "disturbance", lambda d, v: {"amplitude": d.amplitude * v}),
+    "disturbance_omega": Quantity("real", "disturbance angular frequency of every plant, rad/s (0.2 = the paper's)",
+                                  "MecanumPlant", "disturbance", lambda d, v: {"omega": v}),
+    "x0_offset": Quantity("real", "initial x of every follower, + this, m", "MecanumPlant", "plant",
+                          lambda p, v: {"x0": p.x0 + v}),
+    "y0_offset": Quantity("real", "initial y of every follower, + this, m", "MecanumPlant", "plant",
+                          lambda p, v: {"y0": p.y0 + v}),
+    "theta0": Quantity("real", "initial heading of every follower, rad", "MecanumPlant", "plant",
+                       lambda p, v: {"theta0": v}),
+    "w0_offset": Quantity("real", "initial wheel speeds of every follower, + this on each wheel, rad/s",
+                          "MecanumPlant", "plant", lambda p, v: {"w0": tuple(w + v for w in p.w0)}),
+    "controller": Quantity("string", "wheel controller", "WheelController", "controller",
+                           lambda c, v: {"controller": v}, field="controller"),
+    "qp": Quantity("string", "QP back end", "FormationMPC", "mpc", lambda m, v: {"qp": v}, field="qp"),
+    "n_followers": Quantity("integer", "number of followers (the base becomes the formation scenario)"),
+}
+DISTRIBUTIONS = ("uniform", "normal", "choice")
+_SWEEP_KEYS = {"name", "base", "samples", "seed", "engine", "stop_time"}
+#: A case "succeeds" when it ran to the end and its final formation error is below this, m.
+SUCCESS_FORMATION_ERROR = 1e-3
+
+
+class SpecError(ValueError):
+    """An invalid sweep spec; the message names the file, the entry and the problem."""
+
+
+@dataclass
+class SweepSpec:
+    name: str
+    base: str
+    samples: int = 1
+    seed: int = 0
+    engine: str = "fmpy"
+    stop_time: float | None = None
+    grid: dict[str, list] = field(default_factory=dict)
+    random: dict[str, dict] = field(default_factory=dict)
+    source: str = "<spec>"
+
+
+def load_spec(path: Path | str) -> SweepSpec:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a UTF-8 BOM (some editors write one) is no error
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise SpecError(f"{path}: cannot be read as TOML: {exc}") from None
+    return spec_from_dict(data, str(path))
+
+
+def spec_from_dict(data: dict, source: str) -> SweepSpec:
+    def fail(entry, what):
+        raise SpecError(f"{source}: {entry}: {what}")
+
+    unknown = set(data) - {"sweep", "vary"}
+    if unknown:
+        fail("top level", f"unknown key(s) {', '.join(sorted(unknown))}")
+    head = data.get("sweep", {})
+    unknown = set(head) - _SWEEP_KEYS
+    if unknown:
+        fail("sweep", f"unknown key(s) {', '.join(sorted(unknown))}")
+    if not isinstance(head.get("base"), str):
+        fail("sweep.base", f"{head.get('base')!r} must be a scenario name or a system file")
+    samples, seed = head.get("samples", 1), head.get("seed", 0)
+    for key, v in (("samples", samples), ("seed", seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "samples" else 0):
+            fail(f"sweep.{key}", f"{v!r} must be a {'positive' if key == 'samples' else 'non-negative'} integer")
+    engine = head.get("engine", "fmpy")
+    if engine not in ("fmpy", "direct"):
+        fail("sweep.engine", f"{engine!r} must be fmpy or direct")
+    stop = head.get("stop_time")
+    if stop is not None and (isinstance(stop, bool) or not isinstance(stop, (int, float)) or stop <= 0):
+        fail("sweep.stop_time", f"{stop!r} must be a positive number")
+    grid, rand = {}, {}
+    for name, value in data.get("vary", {}).items():
+        if name not in QUANTITIES:
+            fail(f"vary.{name}", f"unknown quantity; known: {', '.join(QUANTITIES)}")
+        kind = QUANTITIES[name].kind
+        if isinstance(value, list):
+            if not value:
+                fail(f"vary.{name}", "an empty grid")
+            for v in value:
+                _check_value(fail, f"vary.{name}", kind, v)
+            grid[name] = list(value)
+        elif isinstance(value, dict):
+            if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+                fail(f"vary.{name}", f"{value!r} must be one of {{ uniform = [lo, hi] }}, {{ normal = [mean, sd] }}, "
+                                     "{ choice = [...] }")
+            dist, args = next(iter(value.items()))
+            if not isinstance(args, list) or (dist != "choice" and len(args) != 2) or not args:
+                fail(f"vary.{name}.{dist}", f"{args!r} has the wrong number of values")
+            if dist != "choice" and kind != "real":
+                fail(f"vary.{name}", f"a {dist} distribution needs a real quantity, {name} is {kind}")
+            for v in args:
+                _check_value(fail, f"vary.{name}.{dist}", kind if dist == "choice" else "real", v)
+            if dist == "uniform" and not args[0] < args[1]:
+                fail(f"vary.{name}.uniform", f"{args!r}: lo must be below hi")
+            if dist == "normal" and not args[1] >= 0:
+                fail(f"vary.{name}.normal", f"{args!r}: the standard deviation must not be negative")
+            rand[name] = {dist: list(args)}
+        else:
+            fail(f"vary.{name}", f"{value!r} must be a list (grid) or a table (distribution)")
+    from orchestration.systems.scenarios import resolve
+
+    try:
+        resolve(head["base"])
+    except ValueError as exc:
+        fail("sweep.base", str(exc))
+    return SweepSpec(name=str(head.get("name", Path(source).stem)), base=head["base"], samples=samples, seed=seed,
+                     engine=engine, stop_time=None if stop is None else float(stop), grid=grid, random=rand,
+                     source=source)
+
+
+def _check_value(fail, entry, kind, v):
+    name = entry.split(".")[1] if entry.startswith("vary.") else ""
+    allowed = QUANTITIES[name].choices() if name in QUANTITIES else None
+    if allowed is not None and isinstance(v, str) and v not in allowed:
+        fail(entry, f"{v!r} is not one of {', '.join(allowed)}")
+    if kind == "string" and not isinstance(v, str):
+        fail(entry, f"{v!r} must be a string")
+    if kind == "integer" and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+        fail(entry, f"{v!r} must be a positive integer")
+    if kind == "real" and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+        fail(entry, f"{v!r} must be a finite number")
+
+
+def context_hash(spec: SweepSpec) -> str:
+    """What decides every case's result besides its own values: the base system's contents (components,
+    parameters, connections, steps, coupling), the stop time, the engine and the source hash of the blocks and
+    FMUs.  Part of every case id, so that a resume under other settings runs the cases again."""
+    from fmus.build import source_hash
+    from orchestration.systems.scenarios import resolve
+
+    base = resolve(spec.base)
+    stop = spec.stop_time if spec.stop_time is not None else base.stop_time
+    text = json.dumps({"base": base.to_dict(), "stop_time": stop, "engine": spec.engine, "sources": source_hash()},
+                      sort_keys=True, default=str)
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+def expand(spec: SweepSpec, limit: int | None = None) -> Iterator[dict]:
+    """The cases of a spec, in a fixed order, one at a time (``limit``: only the first ones are made):
+    ``{"id": ..., "sample": s, <quantity>: value, ...}``."""
+    names = sorted(spec.grid)
+    context = context_hash(spec)
+    n = 0
+    for s in range(spec.samples):
+        rng = np.random.default_rng([spec.seed, s])
+        draws = {}
+        for name in sorted(spec.random):
+            dist, args = next(iter(spec.random[name].items()))
+            if dist == "uniform":
+                draws[name] = float(rng.uniform(args[0], args[1]))
+            elif dist == "normal":
+                draws[name] = float(rng.normal(args[0], args[1]))
+            else:
+                draws[name] = args[int(rng.integers(len(args)))]
+        for combo in itertools.product(*(spec.grid[n_] for n_ in names)):
+            if limit is not None and n >= limit:
+                return
+            values = {**dict(zip(names, combo)), **draws}
+            key = json.dumps({"sample": s, **values, "context": context}, sort_keys=True)
+            yield {"id": f"{n:05d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}", "sample": s, **values}
+            n += 1
+
+
+# ------------------------------------------------------------------------------------------------
+def case_system(spec: SweepSpec, case: dict):
+    """The co-simulation system of one case: the base (or the formation scenario for ``n_followers``) with each
+    varied quantity applied to the parameter dataclasses of its components (:class:`Quantity`)."""
+    from orchestration.systems.scenarios import formation, resolve
+
+    system = formation(int(case["n_followers"])) if "n_followers" in case else resolve(spec.base)
+    for name, q in QUANTITIES.items():
+        if name not in case or q.change is None:
+            continue
+        system.components = [c.with_params(q.group, **q.change(c.params()[q.group], case[name]))
+                             if c.fmu == q.fmu else c for c in system.components]
+    return system.with_overrides(stop_time=spec.stop_time)
+
+
+def run_case(spec_dict: dict, case: dict, fmu_dir: str, workdir: str | None = None) -> dict:
+    """Run one case and return its summary row; never raises (a failure is a row with its error).  ``workdir``:
+    where its FMUs are extracted (the sweep's own folder, which the sweep removes however its workers end)."""
+    start = time.perf_counter()
+    row: dict[str, Any] = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}}
+    try:
+        from orchestration.loop.master import run
+        from orchestration.results.metrics import compute_metrics
+
+        spec = SweepSpec(**spec_dict)
+        system = case_system(spec, case)
+        # streamed like a run: the metrics accumulate at every communication point and only the first and last
+        # rows stay in memory, so a worker's memory does not depend on the case's length
+        result = run(system, engine=spec.engine, fmu_dir=fmu_dir, progress=False, keep_every=max(system.n_steps, 1),
+                     workdir=Path(workdir) if workdir else None)
+        if result.metrics is not None or len(result.data) > 1:
+            fs = compute_metrics(result)["followers"]
+            first = fs[0]
+            for table in ("table3", "table2"):
+                for metric, values in first[table].items():
+                    for w, v in enumerate(values, start=1):
+                        row[f"{metric}_w{w}"] = v
+            row["formation_error_final_m"] = max(f.get("formation_error_final_m", math.nan) for f in fs)
+            row["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
+            row["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
+        st = result.status
+        row["status"] = st.status  # ok, failed, diverged, interrupted
+        row["success"] = bool(result.ok and row.get("formation_error_final_m", math.inf) < SUCCESS_FORMATION_ERROR)
+        row["error"] = "" if result.ok else (st.message if st.status != "failed" else
+                                            f"{st.component}: {st.call} at t = {st.time}: {st.message}")
+    except Exception as exc:  # anything: recorded, the sweep goes on
+        row["status"] = "failed"
+        row["success"] = False
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def finished_rows(out: Path) -> dict[str, dict]:
+    """The case rows already in ``out/cases``; a file that is not one (unreadable, not JSON, or JSON that is no
+    case row) is named on stderr and its case run again."""
+    rows = {}
+    for f in sorted((out / "cases").glob("*.json")):
+        try:
+            row = json.loads(f.read_text(encoding="utf-8-sig"))
+        except (OSError, ValueError) as exc:
+            print(f"mwmr sweep: warning: {f} cannot be read ({exc}); its case is run again", file=sys.stderr)
+            continue
+        if not (isinstance(row, dict) and isinstance(row.get("id"), str) and row["id"] == f.stem
+                and isinstance(row.get("status"), str)):
+            print(f"mwmr sweep: warning: {f} is no case row of mwmr sweep; its case is run again", file=sys.stderr)
+            continue
+        rows[row["id"]] = row
+    return rows
+
+
+def _connect(client_cls, address: str):
+    """A client of the scheduler at ``address``, or TimeoutError when it does not answer within dask's connect
+    timeout (``distributed.comm.timeouts.connect``): a socket that accepts and stays silent would otherwise hold
+    the sweep for ever (dask's own timeout covers the connection, not its handshake)."""
+    import threading
+
+    import dask
+    from dask.utils import parse_timedelta
+
+    timeout = parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"))
+    got: dict = {}
+
+    def connect():
+        try:
+            got["client"] = client_cls(address, timeout=timeout)
+        except BaseException as exc:  # handed to the caller
+            got["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(timeout + CONNECT_GRACE_S)
+    if thread.is_alive():
+        raise TimeoutError(f"no answer from the scheduler within {timeout:g} s (it accepted the connection and "
+                           f"stayed silent: is it a dask scheduler?)")
+    if "error" in got:
+        raise got["error"]
+    return got["client"]
+
+
+#: Seconds beyond dask's connect timeout that a scheduler's handshake may take.
+CONNECT_GRACE_S = 5.0
+
+
+def case_count(spec: SweepSpec) -> int:
+    """How many cases the spec makes (samples x the grid's combinations), computed without making them."""
+    return spec.samples * math.prod(len(v) for v in spec.grid.values())
+
+
+def write_summary(out: Path, rows: list[dict]) -> Path:
+    rows = sorted(rows, key=lambda r: r["id"])  # the same rows give the same file, whatever the finishing order
+    columns: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in columns:
+                columns.append(k)
+    # status, error and wall time last
+    columns = [c for c in columns if c not in ("status", "error", "wall_time_s")] + ["status", "error", "wall_time_s"]
+    from io import StringIO
+
+    buf = StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    path = out / "summary.csv"
+    atomic_write_text(path, buf.getvalue())
+    return path
+
+
+#: The most cases a spec may make without ``--limit`` (each is expanded in memory before the sweep starts).
+MAX_CASES = 100_000
+#: The lock of a sweep folder (as a run's: an exclusive flock, see orchestration.results.outdir).
+SWEEP_LOCK = ".mwmr-sweep.lock"
+
+
+def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
+          limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str | None = None,
+          progress: bool | None = None, keep_failed: bool = False) -> dict:
+    """Run the spec's cases that ``out`` does not hold yet (made under the same settings: see
+    :func:`context_hash`), and again those that failed unless ``keep_failed``; return counts and the summary
+    path."""
+    import dataclasses
+
+    try:
+        import dask.distributed  # noqa: F401 - only whether it is there: _run_cases uses it
+    except ImportError as exc:
+        raise SpecError(f"mwmr sweep needs dask.distributed: pip install \".[sweep]\" ({exc})") from None
+
+    if stop_time is not None:
+        spec = dataclasses.replace(spec, stop_time=float(stop_time))
+    out = Path(out)
+    total = case_count(spec)
+    if total > MAX_CASES and limit is None:
+        raise SpecError(f"the spec makes {total:,} cases, more than {MAX_CASES:,}: give --limit N to run the first N "
+                        f"(or make fewer samples or grid points)")
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    from orchestration.results.outdir import locked
+
+    with locked(out, SWEEP_LOCK):  # one sweep per folder (FolderInUse names the other one)
+        return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed)
+
+
+def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work, scratch) -> int:
+    """Run the cases ``todo`` on a cluster (an existing scheduler's, else a LocalCluster made here), writing each
+    one's row as it finishes; the number that failed."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    failures = 0
+    if scheduler:
+        client = _connect(Client, scheduler)
+    else:
+        # the dashboard on a free port: dashboard_address=None does not turn it off (dask/distributed#8136),
+        # and a second cluster on the machine would warn that port 8787 is taken
+        # its workers start with SIGINT ignored (a process that starts so keeps it): a Ctrl-C to the terminal's
+        # process group then reaches this process alone, which closes the cluster in order (no worker
+        # traceback, every case's FMUs removed by its own run); dask's scratch space goes with the cluster
+        import dask
+
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread() else None
+        try:
+            with dask.config.set({"temporary-directory": scratch}):
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                       processes=True, dashboard_address=":0", local_directory=scratch)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
+        client = Client(cluster)
+    try:
+        # a LocalCluster's workers extract into the sweep's folder (removed below however they end); the
+        # workers of an existing scheduler, maybe on other machines, into their own temporary folder
+        where = None if scheduler else str(work)
+        futures = {client.submit(run_case, spec_dict, c, fmu_dir, where, key=f"case-{c['id']}", pure=False): c
+                   for c in todo}
+        bar = Progress(len(todo), spec.name, "case", progress)
+        for fut in as_completed(futures):
+            case = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as exc:  # the worker died or the task could not run
+                row = {"id": case["id"], **{k: v for k, v in case.items() if k != "id"}, "status": "failed",
+                       "success": False, "error": f"{type(exc).__name__}: {exc}", "wall_time_s": math.nan}
+            failures += row["status"] != "ok"
+            atomic_write_text(out / "cases" / f"{row['id']}.json", json.dumps(row))
+            done[row["id"]] = row
+            write_summary(out, list(done.values()))
+            bar.update(1)
+        bar.close()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return failures
+
+
+def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed) -> dict:
+    import dataclasses
+
+    from fmus.build import ensure_built, resolve_fmu_dir
+
+    cases = list(expand(spec, limit))
+    done = finished_rows(out)
+    todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]
+    atomic_write_text(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
+
+    fmu_dir = str(resolve_fmu_dir(fmu_dir).resolve())
+    if spec.engine == "fmpy":
+        ensure_built(fmu_dir)  # once, here: the workers only read them
+    spec_dict = dataclasses.asdict(spec)
+    start = time.perf_counter()
+    failures = 0
+    if todo:
+        work = out / ".work"  # where a LocalCluster's cases extract their FMUs
+        work.mkdir(exist_ok=True)
+        scratch = tempfile.mkdtemp(prefix="mwmr-dask-")
+        try:
+            failures = _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work,
+                                  scratch)
+        finally:  # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
+            shutil.rmtree(work, ignore_errors=True)
+            shutil.rmtree(scratch, ignore_errors=True)
+    rows = [done[c["id"]] for c in cases if c["id"] in done]
+    summary = write_summary(out, rows)
+    if rows:
+        from orchestration.campaigns.sweep_figures import write_sweep_figures
+
+        write_sweep_figures(spec, rows, out / "figures")
+    return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "failed_now": failures,
+            "failed_total": sum(r["status"] != "ok" for r in rows), "ok_total": sum(r["status"] == "ok" for r in rows),
+            "wall_time_s": time.perf_counter() - start, "summary": str(summary)}

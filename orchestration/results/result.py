@@ -1,0 +1,57 @@
+"""A run's result in memory: its recorded rows, its status and what it reported (:class:`RunResult`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestration.results.status import RunStatus
+from orchestration.systems.system import System
+
+
+@dataclass
+class RunResult:
+    """Recorded outputs (``data[:, 0]`` is time) with the run's status."""
+
+    system: System
+    engine: str
+    columns: list[str]
+    data: np.ndarray
+    status: RunStatus
+    wall_time: float
+    parameters: dict[str, dict] = field(default_factory=dict)
+    #: the metrics accumulated at every communication point while the run went on (None: from ``data``)
+    metrics: dict | None = None
+    #: the results.csv the run streamed (None: not streamed)
+    csv_path: Path | None = None
+    #: wall time of the stepping loop alone, s (``wall_time`` less loading, initialisation and closing)
+    loop_time: float = float("nan")
+    #: what the run had to say about its files beside its status (run.json ``notes``), e.g. a writer take-over
+    notes: list = field(default_factory=list)
+    #: what the components reported while stepping (a failed QP's reason, an FMU's warnings): ``count`` and the
+    #: ``first`` ones with ``time``, ``component``, ``message`` (run.json and metrics.json ``warnings``)
+    warnings: dict = field(default_factory=lambda: {"count": 0, "first": []})
+
+    @property
+    def ok(self) -> bool:
+        return self.status.ok
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.data[:, 0]
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        try:
+            return self.data[:, 1 + self.columns.index(column)]
+        except ValueError:
+            raise KeyError(f"no recorded column {column!r}") from None
+
+    def to_structured(self) -> np.ndarray:
+        """FMPy-style structured array: ``time`` first, then one field per ``instance.variable``."""
+        dtype = [("time", float)] + [(c, float) for c in self.columns]
+        out = np.empty(len(self.data), dtype=dtype)
+        for i, name in enumerate(["time", *self.columns]):
+            out[name] = self.data[:, i]
+        return out
