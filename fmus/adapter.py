@@ -1,7 +1,7 @@
 """The FMI glue shared by every FMU: a pythonfmu slave that wraps one :mod:`mwmr_blocks` block.
 
-A concrete FMU names its parameter groups (dataclasses of :mod:`mwmr_blocks.params`) and how to build its
-block from them; everything else is here, once:
+A concrete FMU names its model in the model table (``MODEL = MODELS[...]``, :mod:`fmus.models`: the parameter groups,
+the block and how it is made from them); everything else is here, once:
 
 - variables: parameters generated from the dataclass fields (unit, description and range from the field
   metadata; vectors as ``name_1..name_n``; choices as String, integers as Integer), inputs and outputs

@@ -6,14 +6,17 @@ pythonfmu 0.7 leaves out what FMI 2.0 hosts rely on; :func:`complete_model_descr
 - ``ModelStructure/Outputs`` with ``dependencies=""``: no output depends on an input of the same instant
   (every output passes through a state or a sample), so hosts see no algebraic loop;
 - ``ModelStructure/InitialUnknowns``: the outputs, whose initial values are calculated from parameters;
-- ``DefaultExperiment`` (0 .. 80 s, the FMU's natural communication step).
+- ``DefaultExperiment`` (0 .. the model's stop time, the FMU's natural communication step);
+- ``min``/``max`` from the parameter dataclasses' ranges, display units (deg, rpm) and the log categories.
 
 Each FMU carries ``mwmr_blocks`` and its adapter in a private package of ``resources/``
 (:func:`private_package`), a ``requirements.txt`` for ``pip install -r``, the project's own native FMI layer
 compiled for it (:mod:`fmus.native`: ``binaries/linux64/<Model>.so``, ``resources/mwmr_boot.py`` and the record of
 the building Python ``resources/mwmr_python.txt``; pythonfmu's native libraries and the files only they read are
-left out), and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used to rebuild stale
-FMUs).  pythonfmu is used at build time only, for the model description and the archive.
+left out), its documentation (:mod:`fmus.documentation`: ``documentation/index.html``, the licence, ``model.png``),
+and ``resources/mwmr_build.json`` with a hash of the sources it was built from (used to rebuild stale FMUs).
+pythonfmu writes the model description and the archive at build time; at run time only its ``Fmi2Slave`` base
+class is used (the FMU carries a copy for a host that has no pythonfmu).
 """
 
 from __future__ import annotations

@@ -27,9 +27,13 @@ def in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: The shell reports a process ended by signal N with exit status SIGNAL_EXIT_BASE + N (POSIX shells).
+SIGNAL_EXIT_BASE = 128
+
+
 def exit_code(signum: int) -> int:
     """The shell's exit status of a process ended by ``signum``: 128 + its number."""
-    return 128 + int(signum)
+    return SIGNAL_EXIT_BASE + int(signum)
 
 
 def _handler(signum, frame) -> None:

@@ -344,7 +344,7 @@ def _connect(client_cls, address: str):
 
     thread = threading.Thread(target=connect, daemon=True)
     thread.start()
-    thread.join(timeout + CONNECT_GRACE_S)
+    thread.join(timeout + min(CONNECT_GRACE_S, timeout))  # the handshake: at most as long again as the connect
     if thread.is_alive():
         raise TimeoutError(f"no answer from the scheduler within {timeout:g} s (it accepted the connection and "
                            f"stayed silent: is it a dask scheduler?)")
@@ -353,7 +353,7 @@ def _connect(client_cls, address: str):
     return got["client"]
 
 
-#: Seconds beyond dask's connect timeout that a scheduler's handshake may take.
+#: Seconds beyond dask's connect timeout that a scheduler's handshake may take (at most the connect timeout again).
 CONNECT_GRACE_S = 5.0
 
 

@@ -35,7 +35,7 @@ def write_sweep_figures(spec, rows: list[dict], out: Path | str) -> list[Path]:
     groups: dict[str, list[dict]] = {}
     for r in rows:
         groups.setdefault(str(r.get("controller", "eso-asmc")), []).append(r)
-    fig, axes = plt.subplots(1, len(METRICS), figsize=(4 * len(METRICS), 4), constrained_layout=True)
+    fig, axes = plt.subplots(1, len(METRICS), figsize=(4 * len(METRICS), 4), layout="tight")
     for ax, (metric, label) in zip(axes, METRICS):
         data, names = [], []
         for name, rs in groups.items():
@@ -54,7 +54,7 @@ def write_sweep_figures(spec, rows: list[dict], out: Path | str) -> list[Path]:
     paths.append(save_png(fig, out / "metric_distributions.png"))
     varied = [q for q in (*spec.grid, *spec.random) if q != "controller"]
     for q in varied:
-        fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+        fig, ax = plt.subplots(figsize=(6, 4), layout="tight")
         for name, rs in groups.items():
             xs = [r.get(q) for r in rs]
             ok = np.array([r.get("success") in (True, "True") for r in rs], dtype=float)

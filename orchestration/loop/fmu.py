@@ -1,8 +1,20 @@
 """One FMU instance driven through FMPy's low-level ``FMU2Slave``.
 
-Every FMI call goes through :meth:`FMUComponent._call`, which turns a non-OK status into a
-:class:`ComponentError` naming the instance, the call, the simulation time and the status, with the log
-messages the FMU sent.  Values are set and read in batches (one ``fmi2SetReal``/``fmi2GetReal`` per step).
+Two call paths, one rule: a status worse than ``fmi2Warning``, or an error the FMU logged during the call, raises
+:class:`ComponentError` naming the instance, the call, the simulation time and the status, with the log messages
+the FMU sent.
+
+- :meth:`FMUComponent._call` takes every call but the communication step's: instantiation, parameters,
+  initialisation, state, termination, each through FMPy's ``FMU2Slave`` wrapper (argument conversion, its
+  exception on a bad status).
+- :meth:`FMUComponent.step` takes the communication step's ``fmi2SetReal`` + ``fmi2DoStep`` + ``fmi2GetReal``
+  (+ ``fmi2GetInteger``), on buffers bound once by :meth:`FMUComponent.bind_step`, calling the FMU's C functions
+  directly.  It is the loop's hot path, thousands of calls per simulated second: FMPy's wrapper costs about
+  twice the call itself there (1.6 against 0.7 us per call, measured), so it is bypassed, and the statuses are
+  checked as :meth:`FMUComponent._call` checks them.
+
+``FMU2Slave.dll`` and ``FMU2Slave.component``, ``fmpy.fmi1.calloc``/``free``/``FMICallException`` and
+``fmpy.logging.addLoggerProxy`` are FMPy internals: pyproject.toml bounds FMPy's version.
 """
 
 from __future__ import annotations
@@ -42,10 +54,9 @@ def status_name(status: int) -> str:
 
 
 def _route_log(component, instance_name, status, category, message) -> None:
-    """The one FMI logger of the process.  pythonfmu 0.7 calls the logger of the most recently instantiated
-    instance of *any* pythonfmu FMU in the process (with the right instance name), so every instance shares
-    this callback, which lives as long as the process (no dangling pointer after an instance is freed) and
-    delivers each message to the instance it names."""
+    """The one FMI logger of the process: every instance is given this callback, which lives as long as the
+    process (an FMU that logs after its instance is freed, or a host that frees the callbacks' owner first, finds
+    no dangling pointer) and delivers each message to the instance it names."""
     text = f"[{status_name(status)}] " \
            f"{message.decode('utf-8', 'replace') if isinstance(message, bytes) else message}"
     name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
@@ -152,8 +163,9 @@ class FMUComponent:
         del self.messages[:-MAX_MESSAGES]
 
     def _call(self, call: str, fn, *args):
-        """Run one FMI call; a non-OK status, or an error the FMU logged during the call while returning OK
-        (pythonfmu cannot return fmi2Error from every call; see fmus.adapter), raises ComponentError."""
+        """Run one FMI call; a status worse than fmi2Warning, or an error the FMU logged during the call while
+        returning OK (not ours: the native layer returns fmi2Error with every error it logs, but an outside FMU
+        may), raises ComponentError."""
         from fmpy.fmi1 import FMICallException
 
         seen = self._n_logged

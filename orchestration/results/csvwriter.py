@@ -1,6 +1,7 @@
 """The CSV writer process of :mod:`orchestration.results.record`: ``python -m orchestration.results.csvwriter FILE WIDTH``.
 
-Reads from stdin a header line, then float64 rows of WIDTH values (native byte order), and writes FILE:
+Reads from stdin a header line, then float64 rows of WIDTH values (little-endian, as :class:`CSVWriter` sends them),
+and writes FILE:
 the header, then one line per row with every value as ``repr`` (shortest exact round trip).  Exits 0 when
 stdin closes after whole rows, 1 (with a message on stderr) otherwise.
 """

@@ -33,7 +33,7 @@ DPI = 110
 
 
 def _fig(title, xlabel="t [s]", ylabel=""):
-    fig, ax = plt.subplots(figsize=SIZE, constrained_layout=True)
+    fig, ax = plt.subplots(figsize=SIZE, layout="tight")
     ax.set_title(title)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -90,7 +90,7 @@ def trajectories(runs, f, all_followers=None):
     overlap, a zoom around the place they differ most (bottom left) and each follower's distance from its
     desired place over time, log scale (bottom right), tell the controllers apart."""
     chains = all_followers or [f]
-    fig = plt.figure(figsize=(8.0, 7.0), constrained_layout=True)
+    fig = plt.figure(figsize=(8.0, 7.0), layout="tight")
     grid = fig.add_gridspec(2, 2, height_ratios=(1.3, 1.0))
     ax, zoom, err = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
     fig.suptitle("Fig. 3  Formation trajectory (o start, square end)")
@@ -126,7 +126,7 @@ def formation_states(runs, f, all_followers=None):
     three controllers stay readable; every follower of the scenario in each."""
     chains = all_followers or [f]
     fig, axes = plt.subplots(3, len(runs), figsize=(3.2 * len(runs) + 1, 6), sharex=True, sharey="row",
-                             constrained_layout=True, squeeze=False)
+                             layout="tight", squeeze=False)
     fig.suptitle("Fig. 4  States of the formation system")
     for col, (c, r) in enumerate(runs.items()):
         axes[0, col].set_title(LABELS[c], color=COLORS[c])
@@ -174,7 +174,7 @@ def run_formation_error(result):
 def run_torques(result):
     """Applied (saturated) torques, one panel per wheel, every follower."""
     fs = followers(result.system)
-    fig, axes = plt.subplots(4, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, figsize=(7, 7), sharex=True, layout="tight")
     fig.suptitle(f"{result.system.name}: applied torques")
     for w, ax in zip((1, 2, 3, 4), axes):
         for i, g in enumerate(fs):
@@ -190,7 +190,7 @@ def run_torques(result):
 def run_qp(result):
     """QP status (0 solved, 1 inaccurate, 2 failed) and iterations of every MPC at its samples."""
     fs = [g for g in followers(result.system) if g["mpc"]]
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True, layout="tight")
     fig.suptitle(f"{result.system.name}: QP status and iterations")
     for i, g in enumerate(fs):
         color = FOLLOWER_COLORS(i % 10)

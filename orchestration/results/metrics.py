@@ -15,6 +15,7 @@ import numpy as np
 
 from mwmr_blocks import metrics as M
 from mwmr_blocks.params import CONVERGENCE_THRESHOLD
+from mwmr_blocks.qp import STATUS_FAILED
 from orchestration.systems.chains import (
     AFTER_SETTLING_KEY,
     CONSTRAINT3,
@@ -100,7 +101,7 @@ class MetricsAccumulator:
                     a["err_max_after"] = max(a["err_max_after"], float(e[after].max()))
                 a["c3_desired"] = max(a["c3_desired"], float(np.abs(c[:, cols["w_d"]] @ CONSTRAINT3).max()))
                 at_sample = index % self.sample_ratio[f["mpc"]] == 1 % self.sample_ratio[f["mpc"]]
-                a["qp_failed"] += int(np.sum(c[at_sample, cols["qp"]] == 2))  # MPC samples, not rows
+                a["qp_failed"] += int(np.sum(c[at_sample, cols["qp"]] == STATUS_FAILED))  # MPC samples, not rows
 
     def result(self, complete: bool) -> dict:
         """The metrics of every follower (the dict ``metrics.json`` holds)."""

@@ -23,6 +23,12 @@ FORMATION_OFFSETS = ((0.0, 0.2), (0.0, -0.2), (-0.3, 0.2), (-0.3, -0.2))
 #: formation errors (x - lx_d, y - ly_d) all differ, (-0.2, -0.2), (-0.2, 0.1), (-0.2, -0.1), (-0.3, 0.15), so
 #: no two followers have the same transient (identical metrics would look like a copy bug).
 FORMATION_STARTS = ((-0.2, 0.0), (-0.2, -0.1), (-0.5, 0.1), (-0.6, -0.05))
+#: Followers beyond those four stand on a grid behind the leader, two a row: rows this far apart (lx_d), m, ...
+GRID_ROW_SPACING = 0.3
+#: ... at this lateral offset (ly_d = +/- this), m, ...
+GRID_LATERAL = 0.2
+#: ... each starting this far behind its place (and at half its lateral offset), m.
+GRID_START_BEHIND = 0.2
 
 
 def follower_chain(i: int, offset: tuple[float, float], start: tuple[float, float], plant_step: float,
@@ -63,8 +69,8 @@ def formation(n_followers: int = 4, step: float = PAPER_STEP, method: str = PAPE
             offset, start = FORMATION_OFFSETS[i - 1], FORMATION_STARTS[i - 1]
         else:
             row, col = divmod(i - 1, 2)
-            offset = (-0.3 * row, 0.2 if col == 0 else -0.2)
-            start = (offset[0] - 0.2, offset[1] / 2)
+            offset = (-GRID_ROW_SPACING * row, GRID_LATERAL if col == 0 else -GRID_LATERAL)
+            start = (offset[0] - GRID_START_BEHIND, offset[1] / 2)
         c, k = follower_chain(i, offset, start, step, method)
         comps += c
         conns += k

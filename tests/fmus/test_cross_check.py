@@ -14,9 +14,9 @@ from fmus import FMU_NAMES
 
 
 @pytest.fixture(scope="module")
-def tree(fmu_paths, tmp_path_factory):
+def tree(tmp_path_factory):
     out = tmp_path_factory.mktemp("xc")
-    fmu_dir = next(iter(fmu_paths.values())).parent
+    fmu_dir = tmp_path_factory.mktemp("xc_fmus")  # build-fmus builds anew: not into the FMUs other tests are reading
     proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "build-fmus", "--out", str(fmu_dir),
                            "--cross-check", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]

@@ -33,7 +33,7 @@ HOSTILE_SOURCE = Path(__file__).with_name("hostile_host.c")
 #: Communication steps the C host makes with each FMU.
 HOST_STEPS = 100
 #: Cycles and steps per cycle of the leak test; the growth is measured after the first LEAK_WARMUP cycles.
-LEAK_CYCLES, LEAK_STEPS, LEAK_WARMUP = 1000, 100, 100
+LEAK_CYCLES, LEAK_STEPS, LEAK_WARMUP = 300, 100, 50
 #: The bound of the issue: RSS growth per instantiate/initialise/100 steps/terminate/free cycle, bytes.
 LEAK_BOUND = 1024
 

@@ -115,12 +115,13 @@ def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_pat
 
 
 def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
-    """Peak RSS of a run 10 x as long (direct engine, so that the test stays short) within 1.3 x (the
+    """Peak RSS of a run 25 x as long (direct engine, so that the test stays short) within 1.3 x (the
     benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs).  Without figures: the loop and
-    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); the 800 s
-    run keeping every row in memory (keep_every = 1) peaks at 2.1 x the 80 s run."""
+    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); an 800 s
+    run keeping every row in memory (keep_every = 1) peaks at 2.1 x an 80 s one."""
     peaks = {}
-    for stop in (80, 800):
+    short, long = 20, 500
+    for stop in (short, long):
         proc = subprocess.run([sys.executable, "-m", "tests.orchestration.peak_rss", "run", "paper", "--engine",
                                "direct", "--stop-time", str(stop), "--out", str(tmp_path / f"r{stop}"), "--fmu-dir",
                                _fmu_dir(fmu_paths), "--quiet", "--no-figures"], capture_output=True, text=True,
@@ -128,7 +129,7 @@ def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
         res = json.loads(proc.stdout.splitlines()[-1])
         assert res["exit"] == 0, proc.stderr
         peaks[stop] = res["peak_rss"]
-    assert peaks[800] <= 1.3 * peaks[80], peaks
+    assert peaks[long] <= 1.3 * peaks[short], peaks
 
 
 def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fmu_paths):
