@@ -237,7 +237,8 @@ class MPCParams(Params):
                          doc="upper state bound (adopted: unbounded)", length=3, allow_inf=True)
     offset: tuple = param((0.0, 0.2, 0.0), unit="m, m, rad", symbol="x_d", eq="(23)",
                           doc="desired formation offset (lx_d, ly_d, theta_e_d) (adopted: (0, 0.2, 0))", length=3)
-    qp: str = param("osqp", unit="", symbol="", eq="(24)", doc="QP back end (the registry mwmr_blocks.qp.BACKENDS; daqp and cvxpy: optional packages)",
+    qp: str = param("osqp", unit="", symbol="", eq="(24)",
+                    doc="QP back end (the registry mwmr_blocks.qp.BACKENDS; daqp and cvxpy: optional packages)",
                     choices=tuple(BACKENDS))
     wd_dot: str = param("backward", unit="", symbol="w_d_dot", eq="(42)",
                         doc="desired wheel acceleration: backward difference over Ts, or zero (adopted)",

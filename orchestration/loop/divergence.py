@@ -15,7 +15,9 @@ import math
 import numpy as np
 
 from mwmr_blocks import metrics as M
+from mwmr_blocks.controllers import TAU
 from mwmr_blocks.formation import relative_state
+from mwmr_blocks.plant import POSE
 from orchestration.results.status import Diverged
 from orchestration.systems.bounds import Bounds
 from orchestration.systems.chains import followers, formation_offset
@@ -42,16 +44,16 @@ class Monitor:
         self.columns = columns
         index = {c: i for i, c in enumerate(columns)}
         self.chains = [f for f in followers(system) if f["leader"] and f["plant"] and f["mpc"]
-                       and f"{f['leader']}.x" in index and f"{f['plant']}.x" in index]
-        pose = lambda inst: [index[f"{inst}.{v}"] for v in ("x", "y", "theta")]  # noqa: E731
+                       and f"{f['leader']}.{POSE[0]}" in index and f"{f['plant']}.{POSE[0]}" in index]
+        pose = lambda inst: [index[f"{inst}.{v}"] for v in POSE]  # noqa: E731
         self.leader_idx = np.array([pose(f["leader"]) for f in self.chains], dtype=int).reshape(-1, 3)
         self.plant_idx = np.array([pose(f["plant"]) for f in self.chains], dtype=int).reshape(-1, 3)
         params = {c.name: c.parameters for c in system.components}
         self.offset = np.array([formation_offset(params, f["mpc"]) for f in self.chains], dtype=float).reshape(-1, 2)
-        ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.tau1" in index]
-        self.tau_idx = np.array([index[f"{f['ctrl']}.tau{w}"] for f in ctrls for w in (1, 2, 3, 4)], dtype=int)
+        ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.{TAU[0]}" in index]
+        self.tau_idx = np.array([index[f"{f['ctrl']}.{tau}"] for f in ctrls for tau in TAU], dtype=int)
         plants = {f["plant"]: system.component(f["plant"]).params()["robot"] for f in ctrls}
-        tau_max = [plants[f["plant"]].tau_max for f in ctrls for _ in range(4)]
+        tau_max = [plants[f["plant"]].tau_max for f in ctrls for _ in TAU]
         self.tau_limit = self.bounds.torque_factor * np.array(tau_max, dtype=float)
         self.over_since = np.full(len(self.tau_idx), np.nan)
         self.error0: np.ndarray | None = None

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from mwmr_blocks import controllers as C
 from mwmr_blocks import metrics as M
+from mwmr_blocks import mpc as MPC
 from mwmr_blocks.kinematics import NULL_DIRECTION
 
 #: The formation error is judged after this time (the issue's target: below 1 mm after 20 s), s.
@@ -26,9 +28,9 @@ def followers(system) -> list[dict[str, str]]:
     for c in system.components:
         if c.fmu != "WheelController":
             continue
-        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == "tau1"), None)
-        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == "w_d1"), None)
-        leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == "x_l"), None)
+        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == C.TAU[0]), None)
+        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == C.W_D[0]), None)
+        leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == MPC.LEADER_POSE[0]), None)
         out.append({"ctrl": c.name, "plant": plant, "mpc": mpc, "leader": leader,
                     "controller": c.params()["controller"].controller})
     return out

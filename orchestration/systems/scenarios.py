@@ -5,6 +5,9 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+from mwmr_blocks import controllers as C
+from mwmr_blocks import mpc as M
+from mwmr_blocks import plant as P
 from mwmr_blocks.params import ControllerParams, MPCParams, PlantParams
 from orchestration.systems.system import Component, Connection, System, load, validate
 
@@ -44,12 +47,13 @@ def follower_chain(i: int, offset: tuple[float, float], start: tuple[float, floa
         Component.of(ctrl, "WheelController", plant_step, controller=ControllerParams(controller=controller)),
         Component.of(plant, "MecanumPlant", plant_step, plant=PlantParams(method=method, x0=start[0], y0=start[1])),
     ]
-    conns = [Connection("leader", v, mpc, f"{v}_l") for v in ("x", "y", "theta", "vx", "vy", "omega")]
-    conns += [Connection(plant, v, mpc, f"{v}_f") for v in ("x", "y", "theta")]
-    conns += [Connection(mpc, f"w_d{j}", ctrl, f"w_d{j}") for j in range(1, 5)]
-    conns += [Connection(mpc, f"w_d_dot{j}", ctrl, f"w_d_dot{j}") for j in range(1, 5)]
-    conns += [Connection(plant, f"w{j}", ctrl, f"w{j}") for j in range(1, 5)]
-    conns += [Connection(ctrl, f"tau{j}", plant, f"tau{j}") for j in range(1, 5)]
+    # the blocks' own signal names: the leader's pose and body velocity feed the MPC's leader inputs, ...
+    pairs = [("leader", P.POSE + P.BODY_VELOCITY, mpc, M.LEADER_POSE + M.LEADER_VELOCITY),
+             (plant, P.POSE, mpc, M.FOLLOWER_POSE),
+             (mpc, M.W_D + M.W_D_DOT, ctrl, C.W_D + C.W_D_DOT),
+             (plant, P.WHEELS, ctrl, C.WHEELS),
+             (ctrl, C.TAU, plant, P.TORQUES)]
+    conns = [Connection(src, out, dst, inp) for src, outs, dst, ins in pairs for out, inp in zip(outs, ins, strict=True)]
     return comps, conns
 
 
