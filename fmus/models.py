@@ -271,6 +271,7 @@ if tuple(MODELS) != FMU_NAMES:  # pragma: no cover - a model added in one place 
 
 
 def model(name: str) -> Model:
+    """The model table's entry of FMU ``name`` (KeyError naming the four models for another name)."""
     if name not in MODELS:
         raise KeyError(f"FMU model {name!r} is unknown: must be one of {', '.join(MODELS)}")
     return MODELS[name]

@@ -183,7 +183,7 @@ def _compare(args) -> int:
 
 def _plot(args) -> int:
     from orchestration.results.figures import write_run_figures
-    from orchestration.results.files import RunFilesError, load_run
+    from orchestration.results.files import RunFilesError, load_run, record_files
 
     try:
         result = load_run(args.run_dir)
@@ -192,6 +192,16 @@ def _plot(args) -> int:
         return 2
     out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
     paths = write_run_figures(result, out)
+    if args.animate:
+        from orchestration.results.animation import GIF_NAME, animate
+
+        try:
+            paths.append(animate(result, out / GIF_NAME))
+        except ValueError as exc:
+            print(f"mwmr plot: {exc}", file=sys.stderr)
+            return 2
+    if not args.out:  # the run folder's own figures: its run.json lists them (a later run replaces them)
+        record_files(Path(args.run_dir), [f"figures/{p.name}" for p in paths])
     print(f"wrote {out} ({', '.join(p.name for p in paths)})")
     return 0
 
@@ -348,6 +358,9 @@ def make_parser() -> argparse.ArgumentParser:
                                    "results.csv and run.json")
     p.add_argument("run_dir", metavar="DIR", help="a folder written by mwmr run (results.csv, run.json)")
     p.add_argument("--out", default=None, metavar="DIR2", help="where to write the figures (default: DIR/figures)")
+    p.add_argument("--animate", action="store_true",
+                   help="also write formation.gif there: the robots moving (footprint, wheels, heading), the leader's "
+                        "path and each follower's desired place, at most about 20 s of frames")
     p.set_defaults(func=_plot)
 
     p = sub.add_parser("build-fmus", help="build MecanumLeader, MecanumPlant, FormationMPC and WheelController FMUs")

@@ -190,3 +190,18 @@ def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: b
     }
     atomic_write_text(out / "run.json", json.dumps(_json_safe(run_info), indent=2))
     return metrics
+
+
+def record_files(out: Path, names: list[str]) -> None:
+    """Add ``names`` (paths relative to the run folder ``out``) to the files its ``run.json`` lists as the run's
+    own, atomically, so that a later run into the folder replaces them instead of refusing them as a user's files
+    (nothing happens when ``out`` holds no readable run.json)."""
+    path = out / "run.json"
+    try:
+        info = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    files = info.get("files")
+    if isinstance(files, list) and not set(names) <= set(files):
+        info["files"] = [*files, *(n for n in names if n not in files)]
+        atomic_write_text(path, json.dumps(info, indent=2))

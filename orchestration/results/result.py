@@ -1,4 +1,5 @@
-"""A run's result in memory: its recorded rows, its status and what it reported (:class:`RunResult`)."""
+"""A run's result in memory: its recorded rows, its status and what it reported (:class:`RunResult`), read by column,
+as numpy, as an FMPy-style structured array or as a pandas DataFrame."""
 
 from __future__ import annotations
 
@@ -47,6 +48,21 @@ class RunResult:
             return self.data[:, 1 + self.columns.index(column)]
         except ValueError:
             raise KeyError(f"no recorded column {column!r}") from None
+
+    def to_numpy(self) -> np.ndarray:
+        """The recorded rows as one float array (a copy): column 0 is time, then :attr:`columns` in order."""
+        return np.array(self.data, dtype=float)
+
+    def to_pandas(self):
+        """The recorded rows as a pandas DataFrame indexed by ``time``, one column per ``instance.variable``.
+        pandas is optional: without it, ImportError says what to install."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("RunResult.to_pandas needs pandas: pip install pandas (or pip install "
+                              "\"mwmr-fmi[pandas]\"); to_numpy() and to_structured() need nothing more") from None
+        frame = pd.DataFrame(self.data[:, 1:], columns=list(self.columns), index=pd.Index(self.data[:, 0], name="time"))
+        return frame
 
     def to_structured(self) -> np.ndarray:
         """FMPy-style structured array: ``time`` first, then one field per ``instance.variable``."""

@@ -183,6 +183,23 @@ class System:
         validate(sys_)
         return sys_
 
+    def with_component(self, component: Component) -> "System":
+        """A copy in which ``component`` replaces the component of its name (``system.with_component(
+        plant.with_params("robot", m=330.0))``)."""
+        self.component(component.name)  # KeyError: no component of that name
+        comps = [component if c.name == component.name else c for c in self.components]
+        sys_ = dataclasses.replace(self, components=comps)
+        validate(sys_)
+        return sys_
+
+    def with_controller(self, controller: str) -> "System":
+        """A copy in which every wheel controller runs the law ``controller`` (eso-asmc, smc or ratsmc)."""
+        return self.with_params("WheelController", "controller", controller=controller)
+
+    def with_qp(self, qp: str) -> "System":
+        """A copy in which every MPC solves its QP with back end ``qp`` (:data:`mwmr_blocks.qp.BACKENDS`)."""
+        return self.with_params("FormationMPC", "mpc", qp=qp)
+
     def with_overrides(self, *, stop_time=None, coupling=None, parameters_by_fmu: dict | None = None) -> "System":
         """A copy with the stop time, coupling or parameters of every component of an FMU replaced."""
         comps = []

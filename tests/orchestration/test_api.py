@@ -1,0 +1,112 @@
+"""The public Python API (orchestration.api): its names stay, each is documented, and what it returns agrees with
+what the command line writes."""
+
+import inspect
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from orchestration import api as mwmr
+
+#: The public names a script may rely on; removing one is a breaking change (this list changes only by adding).
+PUBLIC = {
+    "SCENARIOS", "scenario", "load_system", "paper", "formation", "follower_chain", "System", "Component",
+    "Connection", "Bounds", "validate", "SystemError_",
+    "RobotParams", "PlantParams", "DisturbanceParams", "LeaderParams", "MPCParams", "ControllerParams", "ESOParams",
+    "ESOASMCParams", "SMCParams", "RATSMCParams", "ParameterError", "MODELS", "model", "CONTROLLERS", "QP_BACKENDS",
+    "ENGINES", "run", "RunResult", "RunStatus", "metrics", "summary", "write_run", "load_run", "figures", "animate",
+    "SweepSpec", "sweep", "read_summary", "compare",
+    "build_fmus", "fmu_dir",
+}
+
+
+def test_every_public_name_is_there_and_documented():
+    assert PUBLIC <= set(mwmr.__all__), sorted(PUBLIC - set(mwmr.__all__))
+    for name in mwmr.__all__:
+        obj = getattr(mwmr, name)  # AttributeError: listed but gone
+        if callable(obj):
+            assert inspect.getdoc(obj), f"orchestration.api.{name} has no docstring"
+    namespace: dict = {}
+    exec("from orchestration.api import *", namespace)
+    assert set(mwmr.__all__) <= set(namespace)
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    system = mwmr.scenario("paper").with_overrides(stop_time=2.0)
+    plant = system.component("plant1")
+    system = system.with_component(plant.with_params("robot", m=1.2 * plant.params()["robot"].m))
+    return mwmr.run(system.with_controller("smc"), engine="direct", progress=False)
+
+
+def test_a_script_changes_parameters_and_reads_results_every_way(short_run):
+    r = short_run
+    assert r.ok and r.status.status == "ok"
+    assert r.system.component("ctrl1").params()["controller"].controller == "smc"
+    assert r.system.component("plant1").params()["robot"].m == pytest.approx(360.0)
+    data = r.to_numpy()
+    assert data.shape == (201, 1 + len(r.columns)) and np.array_equal(data[:, 0], r.time)
+    assert np.array_equal(r["plant1.x"], data[:, 1 + r.columns.index("plant1.x")])
+    s = r.to_structured()
+    assert s.dtype.names[0] == "time" and np.array_equal(s["plant1.x"], r["plant1.x"])
+    frame = r.to_pandas()
+    assert list(frame.columns) == r.columns and frame.index.name == "time"
+    assert np.array_equal(frame.index.to_numpy(), r.time) and np.array_equal(frame["plant1.x"].to_numpy(), r["plant1.x"])
+    m = mwmr.metrics(r)["followers"][0]
+    assert m["controller"] == "smc" and len(m["table3"]["IAVE"]) == 4
+    assert any("IAVE" in line for line in mwmr.summary(r))
+
+
+def test_without_pandas_the_message_says_what_to_install(short_run, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    with pytest.raises(ImportError, match="pip install pandas"):
+        short_run.to_pandas()
+    with pytest.raises(ImportError, match="pip install pandas"):
+        mwmr.read_summary(".", pandas=True)
+
+
+def test_a_run_written_and_loaded_back_is_the_same(short_run, tmp_path):
+    mwmr.write_run(short_run, tmp_path / "r", figures=False)
+    back = mwmr.load_run(tmp_path / "r")
+    assert back.columns == short_run.columns and np.array_equal(back.data, short_run.data)
+    assert back.status == short_run.status
+
+
+def test_a_system_built_in_code_from_the_dataclasses_validates_and_runs():
+    comps, conns = mwmr.follower_chain(1, (0.0, -0.3), (-0.1, 0.0), 0.01, "rk4", controller="ratsmc")
+    leader = mwmr.Component.of("leader", "MecanumLeader", 0.01, leader=mwmr.LeaderParams(a=0.5))
+    system = mwmr.System("mine", [leader, *comps], conns, stop_time=1.0)
+    mwmr.validate(system)
+    r = mwmr.run(system, engine="direct", progress=False)
+    assert r.ok and r.system.component("mpc1").params()["mpc"].offset[:2] == (0.0, -0.3)
+    with pytest.raises(mwmr.ParameterError, match=r"LeaderParams.omega_ref = -1.0 \[rad/s\] is invalid"):
+        mwmr.LeaderParams(omega_ref=-1.0)
+
+
+def test_a_sweep_from_python_reads_back_as_rows_and_as_a_dataframe(tmp_path, fmu_paths):
+    spec = {"sweep": {"name": "api", "base": "paper", "samples": 2, "seed": 3, "engine": "direct", "stop_time": 1.0},
+            "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}
+    res = mwmr.sweep(spec, tmp_path / "s", workers=1, fmu_dir=next(iter(fmu_paths.values())).parent)
+    assert res["cases"] == 2 and res["failed_total"] == 0
+    rows = mwmr.read_summary(tmp_path / "s")
+    frame = mwmr.read_summary(tmp_path / "s", pandas=True)
+    # (1 s is too short to settle: success, "final formation error below 1 mm", is False, as a bool)
+    assert len(rows) == len(frame) == 2 and all(r["status"] == "ok" and r["success"] is False for r in rows)
+    assert list(frame["IAVE_w1"]) == [r["IAVE_w1"] for r in rows]
+    on_disk = [json.loads(p.read_text()) for p in sorted((tmp_path / "s" / "cases").glob("*.json"))]
+    assert [r["IAVE_w1"] for r in on_disk] == [r["IAVE_w1"] for r in rows]
+
+
+def test_the_fmus_are_built_and_found(fmu_paths):
+    folder = next(iter(fmu_paths.values())).parent
+    assert mwmr.build_fmus(folder) == fmu_paths  # present and fresh: found, not built again
+    assert isinstance(mwmr.fmu_dir(), type(folder))
+
+
+def test_the_api_imports_no_pythonfmu_and_no_dask():
+    code = "import sys, orchestration.api; print(sorted(m for m in ('pythonfmu', 'dask') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
