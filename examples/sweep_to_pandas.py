@@ -3,7 +3,7 @@
 Two controllers x 4 seeded samples of the follower's true mass (0.7-1.3 x nominal), each a short run of the
 paper's scenario, on a local dask cluster; then the summary as a DataFrame, grouped by controller.
 
-    python examples/sweep_to_pandas.py [--out DIR] [--samples N] [--stop-time S]
+    python examples/sweep_to_pandas.py [--out DIR] [--samples N] [--stop-time S] [--workers N]
 
 Writes DIR/summary.csv (and one DIR/cases/<id>.json per case) and prints the success rate and the mean IAVE of
 wheel 1 per controller.
@@ -19,6 +19,7 @@ def main() -> int:
     parser.add_argument("--out", default="out/example-sweep", help="the sweep's folder")
     parser.add_argument("--samples", type=int, default=4, help="draws of the mass per controller")
     parser.add_argument("--stop-time", type=float, default=10.0, help="simulated seconds per case")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes of the local dask cluster")
     args = parser.parse_args()
 
     spec = {  # the same tables as a spec file's [sweep] and [vary]
@@ -26,7 +27,7 @@ def main() -> int:
                   "stop_time": args.stop_time},
         "vary": {"controller": ["eso-asmc", "smc"], "mass_scale": {"uniform": [0.7, 1.3]}},
     }
-    res = mwmr.sweep(spec, args.out, workers=2)
+    res = mwmr.sweep(spec, args.out, workers=args.workers)
     print(f"{res['cases']} cases, {res['ran']} run now, {res['failed_total']} failed -> {res['summary']}")
     frame = mwmr.read_summary(args.out, pandas=True)
     table = frame.groupby("controller").agg(cases=("id", "count"), success=("success", "mean"),

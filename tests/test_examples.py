@@ -40,7 +40,8 @@ def test_the_paper_run_with_a_heavier_robot_plots_both(tmp_path, fmu_paths):
 
 
 def test_the_sweep_reads_back_into_pandas(tmp_path):
-    proc = _run("sweep_to_pandas.py", "--out", str(tmp_path / "s"), "--samples", "2", "--stop-time", "1")
+    proc = _run("sweep_to_pandas.py", "--out", str(tmp_path / "s"), "--samples", "2", "--stop-time", "1", "--workers",
+                "1")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "4 cases, 4 run now, 0 failed" in proc.stdout
     assert "eso-asmc" in proc.stdout and "smc" in proc.stdout and (tmp_path / "s" / "summary.csv").is_file()

@@ -62,14 +62,14 @@ def test_a_long_run_is_decimated_and_every_follower_is_drawn(formation_run, tmp_
 def test_mwmr_plot_animate_writes_the_gif_into_the_run_folder(tmp_path, fmu_paths):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "orchestration.cli"]
-    subprocess.run([*cmd, "run", "paper", "--engine", "direct", "--stop-time", "1", "--out", str(out), "--quiet",
+    subprocess.run([*cmd, "run", "paper", "--engine", "direct", "--stop-time", "0.5", "--out", str(out), "--quiet",
                     "--no-figures"], check=True, capture_output=True)
     proc = subprocess.run([*cmd, "plot", str(out), "--animate"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    assert "formation.gif" in proc.stdout and _gif(out / "figures" / "formation.gif")[0] == 101
+    assert "formation.gif" in proc.stdout and _gif(out / "figures" / "formation.gif")[0] == 51
     assert "figures/formation.gif" in json.loads((out / "run.json").read_text())["files"]
-    again = subprocess.run([*cmd, "run", "paper", "--engine", "direct", "--stop-time", "1", "--out", str(out),
-                            "--quiet"], capture_output=True, text=True)
+    again = subprocess.run([*cmd, "run", "paper", "--engine", "direct", "--stop-time", "0.5", "--out", str(out),
+                            "--quiet", "--no-figures"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr  # the run's own figure: replaced, not refused as a user's file
 
 

@@ -130,7 +130,9 @@ def test_formation_of_four_followers_converges(archives):
 def test_a_short_compare_is_declared_not_comparable_and_still_draws(archives, tmp_path, fmu_paths):
     """Stop time 2 s: no ratio columns, the report says why, and the zoom figures (31-41 s) still draw."""
     fmu_dir = next(iter(fmu_paths.values())).parent
-    summary = compare("paper", tmp_path, engine="fmpy", fmu_dir=fmu_dir, stop_time=2.0, figures=True,
+    # the direct engine: what is tested is the report and the figures of a short run (the FMUs' numbers are the
+    # same to the last bit, test_master.py)
+    summary = compare("paper", tmp_path, engine="direct", fmu_dir=fmu_dir, stop_time=2.0, figures=True,
                       progress=False, variant=False)
     assert summary["ok"] and not summary["comparable"]
     report = (tmp_path / "report.md").read_text()

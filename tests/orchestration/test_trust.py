@@ -40,8 +40,8 @@ def _wait_for_rows(out: Path, timeout: float = 60.0):
 def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
     out = tmp_path / "out"
     first = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "30", "--out", str(out), "--fmu-dir",
-                              _fmu_dir(fmu_paths), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
+                              _fmu_dir(fmu_paths), "--quiet", "--no-figures"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
     try:
         _wait_for(out / ".mwmr-run.lock")
         second = subprocess.run([*MWMR, "run", "paper", "--stop-time", "1", "--out", str(out), "--fmu-dir",
@@ -105,7 +105,7 @@ def test_a_corrupt_fmu_is_named_before_anything_runs(tmp_path, fmu_paths):
 def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_paths):
     out = tmp_path / "o"
     proc = subprocess.run([*MWMR, "run", "paper", "--stop-time", "2", "--output-interval", "0.1", "--out", str(out),
-                           "--fmu-dir", _fmu_dir(fmu_paths), "--quiet"], capture_output=True, text=True)
+                           "--fmu-dir", _fmu_dir(fmu_paths), "--quiet", "--no-figures"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     times = [float(r.split(",")[0]) for r in (out / "results.csv").read_text().splitlines()[1:]]
     assert times == pytest.approx([0.1 * k for k in range(21)])
