@@ -37,6 +37,8 @@ QUICK_FOLLOWERS_STOP = 0.5
 SCALING_STOP = 10.0
 QUICK_SCALING_STOP = 1.0
 QUICK_PAPER_STOP = 5.0
+#: QPs of the paper's sequence each back end solves in ``--quick`` (a smoke test of the bench, not a measurement).
+QUICK_QPS = 10
 #: Repeats of the paper scenario per engine (medians are reported).
 PAPER_REPEATS = 5
 #: QPs measured per size (the first ones of the paper sequence): the large stacked problems are slow in
@@ -263,7 +265,7 @@ def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
     followers = bench_followers(QUICK_FOLLOWERS if quick else FOLLOWERS,
                                 QUICK_FOLLOWERS_STOP if quick else FOLLOWERS_STOP, fmu_dir)
     seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
-    mpc = bench_mpc(seq, backends, QUICK_SIZES if quick else SIZES)
+    mpc = bench_mpc(seq[:QUICK_QPS] if quick else seq, backends, QUICK_SIZES if quick else SIZES)
     return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper,
             "fmi_overhead_us_per_component_step": fmi_overhead_us(paper), "followers": followers,
             "scaling": scaling, "scaling_fit": fit}

@@ -14,14 +14,28 @@ from fmus import FMU_NAMES
 
 
 @pytest.fixture(scope="module")
-def tree(tmp_path_factory):
+def build(tmp_path_factory):
+    """``mwmr build-fmus --out DIR --validate --cross-check TREE``, once for this module: the command line's build
+    (into its own folder: not into the FMUs other tests are reading), FMPy's validation and the tree."""
     out = tmp_path_factory.mktemp("xc")
-    fmu_dir = tmp_path_factory.mktemp("xc_fmus")  # build-fmus builds anew: not into the FMUs other tests are reading
+    fmu_dir = tmp_path_factory.mktemp("xc_fmus")
     proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "build-fmus", "--out", str(fmu_dir),
-                           "--cross-check", str(out)], capture_output=True, text=True, timeout=600)
+                           "--validate", "--cross-check", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    return proc, fmu_dir, out
+
+
+@pytest.fixture(scope="module")
+def tree(build):
+    proc, _, out = build
     assert "fmpy.cross_check validation: no problems found" in proc.stdout
     return out
+
+
+def test_cli_build_fmus_validate(build):
+    proc, fmu_dir, _ = build
+    assert proc.stdout.count("fmpy validation: no problems found") == 4
+    assert sorted(p.name for p in fmu_dir.glob("*.fmu")) == sorted(f"{n}.fmu" for n in FMU_NAMES)
 
 
 def test_the_tree_validates(tree):

@@ -274,18 +274,6 @@ def test_log_messages_reach_the_instance_that_sent_them(archives):
         leader.free()
 
 
-def test_cli_build_fmus_validate(tmp_path):
-    import subprocess
-    import sys
-
-    out = tmp_path / "fmus"
-    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "build-fmus", "--out", str(out), "--validate"],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert proc.stdout.count("fmpy validation: no problems found") == 4
-    assert sorted(p.name for p in out.glob("*.fmu")) == sorted(f"{n}.fmu" for n in FMU_NAMES)
-
-
 def test_fmu_runs_its_own_embedded_code(drive, monkeypatch):
     """In a process that has imported mwmr_blocks, an FMU still runs the copy it ships (its private package):
     breaking the host's copy changes nothing in the FMU."""
