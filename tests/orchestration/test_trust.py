@@ -117,10 +117,10 @@ def test_output_interval_decimates_and_must_be_a_multiple_of_h(tmp_path, fmu_pat
 def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
     """Peak RSS of a run 25 x as long (direct engine, so that the test stays short) within 1.3 x (the
     benchmark in BENCHMARKS.md measures 80 s, 1 h and 10 h through the FMUs).  Without figures: the loop and
-    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); an 800 s
-    run keeping every row in memory (keep_every = 1) peaks at 2.1 x an 80 s one."""
+    the record are what a longer run could make grow (the figures draw at most FIGURE_ROWS rows); a 250 s
+    run keeping every row in memory (keep_every = 1) peaks at 1.47 x a 10 s one (82.5 against 56.0 MB, measured)."""
     peaks = {}
-    short, long = 20, 500
+    short, long = 10, 250
     for stop in (short, long):
         proc = subprocess.run([sys.executable, "-m", "tests.orchestration.peak_rss", "run", "paper", "--engine",
                                "direct", "--stop-time", str(stop), "--out", str(tmp_path / f"r{stop}"), "--fmu-dir",
