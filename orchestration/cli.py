@@ -44,7 +44,21 @@ def _build_fmus(args) -> int:
 def _system_from_args(args):
     from orchestration.systems.scenarios import resolve
 
-    system = resolve(args.scenario)
+    if getattr(args, "case", None):
+        from orchestration.campaigns.sweep import SpecError, load_case
+
+        if args.scenario:
+            raise ValueError(f"give a scenario or --case, not both ({args.scenario!r} and --case {args.case})")
+        try:
+            spec, args.case_row, system = load_case(args.case)
+        except SpecError as exc:
+            raise ValueError(str(exc)) from None
+        args.engine = args.engine or spec.engine  # the sweep's engine: the same numbers
+    elif not args.scenario:
+        raise ValueError("a scenario (a built-in name or a system file) or --case FILE is needed")
+    else:
+        system = resolve(args.scenario)
+    args.engine = args.engine or "fmpy"
     if getattr(args, "controller", None):
         system = system.with_params("WheelController", "controller", controller=args.controller)
     if getattr(args, "qp", None):
@@ -65,7 +79,8 @@ def _run(args) -> int:
 
     try:
         system = _system_from_args(args)
-        out = Path(args.out or Path("out") / system.name)
+        default = f"case-{args.case_row['id']}" if getattr(args, "case", None) else system.name
+        out = Path(args.out or Path("out") / default)
         every = _output_every(system, args.output_interval)
         _check_disk(system, every, out)
         with outdir.claim(out), interrupt.stop_on_signals():
@@ -106,6 +121,16 @@ def _run(args) -> int:
     if not result.ok:
         print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
+    if getattr(args, "case", None):  # a replay: the case's own numbers again, or it says where not
+        from orchestration.campaigns.sweep import REPLAY_TOLERANCE, replay_difference, row_metrics
+
+        diff, key = replay_difference(args.case_row, row_metrics(result, metrics))
+        if diff > REPLAY_TOLERANCE:
+            print(f"mwmr run: the replay differs from the case's row: {key} by {diff:.3g} (relative; more than "
+                  f"{REPLAY_TOLERANCE:g}): made under other sources or another engine?", file=sys.stderr)
+            return 1
+        print(f"replay of case {args.case_row['id']}: its metrics equal the case's row (largest relative difference "
+              f"{diff:.3g})")
     return 0
 
 
@@ -163,7 +188,7 @@ def _compare(args) -> int:
     out = Path(args.out or Path("out") / f"compare-{Path(args.scenario).stem}")
     try:
         with outdir.claim(out, COMPARE_FILES, COMPARE_MANIFEST), interrupt.stop_on_signals():
-            summary = compare(args.scenario, out, engine=args.engine, fmu_dir=args.fmu_dir,
+            summary = compare(args.scenario, out, engine=args.engine or "fmpy", fmu_dir=args.fmu_dir,
                               stop_time=args.stop_time, qp=args.qp, coupling=args.coupling,
                               figures=not args.no_figures, variant=not args.no_variant, progress=_progress(args))
     except ValueError as exc:
@@ -223,9 +248,36 @@ def _export_ssp(args) -> int:
     return 0
 
 
-def _sweep(args) -> int:
-    from orchestration.campaigns.sweep import SpecError, load_spec, sweep
+def _sweep_folder_lock(folder: Path):
+    """The sweep folder's lock (a running sweep's folder is not rewritten under it)."""
+    from orchestration.campaigns.sweep import SWEEP_LOCK
+    from orchestration.results.outdir import locked
 
+    if not (folder / "spec.json").is_file():
+        raise ValueError(f"{folder}: not a sweep folder (no spec.json)")
+    return locked(folder, SWEEP_LOCK)
+
+
+def _sweep(args) -> int:
+    from orchestration.campaigns.sweep import SpecError, load_spec, report, sweep
+
+    if args.report:  # the report again, from the case files: nothing runs
+        if args.spec:
+            print(f"mwmr sweep: give a spec or --report DIR, not both ({args.spec!r} and --report {args.report})",
+                  file=sys.stderr)
+            return 2
+        try:
+            with _sweep_folder_lock(Path(args.report)):
+                res = report(args.report)
+        except (SpecError, ValueError) as exc:
+            print(f"mwmr sweep: {exc}", file=sys.stderr)
+            return 2
+        print(f"{args.report}: {res['cases']} cases, {res['successes']} meet every requirement -> {res['report']}, "
+              f"report.html, {res['summary']}")
+        return 0
+    if not args.spec:
+        print("mwmr sweep: a spec (SPEC.toml) or --report DIR is needed", file=sys.stderr)
+        return 2
     try:
         spec = load_spec(args.spec)
         if args.stop_time is not None and not args.stop_time > 0:
@@ -302,7 +354,7 @@ def _run_options(p, engines) -> None:
     from mwmr_blocks.qp import BACKENDS
     from orchestration.systems.system import COUPLINGS
 
-    p.add_argument("--engine", choices=engines, default="fmpy",
+    p.add_argument("--engine", choices=engines, default=None,
                    help="fmpy: the FMUs through FMPy (default); direct: the blocks in-process, no FMU"
                         + ("; libcosim: OSP libcosim on the exported SSP (Jacobi); ecos: ecos on the exported SSP "
                            "(Jacobi, early publication)" if "libcosim" in engines else ""))
@@ -330,7 +382,12 @@ def make_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="one co-simulation: summary table, results.csv, run.json, metrics.json, figures/",
                        description=_scenario_help("one co-simulation of a built-in scenario or a system file (TOML)"))
-    p.add_argument("scenario", metavar="SCENARIO_OR_FILE", help="a built-in scenario name or a system file (TOML)")
+    p.add_argument("scenario", metavar="SCENARIO_OR_FILE", nargs="?", default=None,
+                   help="a built-in scenario name or a system file (TOML)")
+    p.add_argument("--case", default=None, metavar="FILE",
+                   help="instead of a scenario: replay one case of a sweep exactly, DIR/cases/<id>.json (its engine "
+                        "unless --engine is given; out/case-<id> unless --out); exit 1 if its metrics differ from "
+                        "the case's row")
     _run_options(p, ("fmpy", "direct", "libcosim", "ecos"))
     p.add_argument("--controller", choices=tuple(LAWS), default=None,
                    help="wheel controller of every follower (default: the scenario's; eso-asmc for the built-ins)")
@@ -385,7 +442,11 @@ def make_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_export_ssp)
 
     p = sub.add_parser("sweep", help="Monte Carlo / grid campaign of co-simulations on dask.distributed")
-    p.add_argument("spec", metavar="SPEC.toml", help="the campaign (see README, 'Robustness campaigns')")
+    p.add_argument("spec", metavar="SPEC.toml", nargs="?", default=None,
+                   help="the campaign (see README, 'Robustness campaigns')")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="instead of running: rewrite DIR's report.md, report.html, summary.csv and figures from its "
+                        "case files (requirements from DIR/spec.json)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="address of an existing dask scheduler (default: a LocalCluster on this machine)")
     p.add_argument("--workers", type=int, default=None, metavar="N",

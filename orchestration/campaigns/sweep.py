@@ -48,6 +48,7 @@ import numpy as np
 
 from orchestration.atomic import atomic_write_text
 from orchestration.interrupt import in_main_thread
+from orchestration.systems.chains import AFTER_SETTLING_KEY, SPEED_ERROR_AFTER_KEY
 from orchestration.loop.progress import Progress
 
 
@@ -107,8 +108,6 @@ QUANTITIES = {
 }
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 _SWEEP_KEYS = {"name", "base", "samples", "seed", "engine", "stop_time"}
-#: A case "succeeds" when it ran to the end and its final formation error is below this, m.
-SUCCESS_FORMATION_ERROR = 1e-3
 
 
 class SpecError(ValueError):
@@ -126,6 +125,13 @@ class SweepSpec:
     grid: dict[str, list] = field(default_factory=dict)
     random: dict[str, dict] = field(default_factory=dict)
     source: str = "<spec>"
+    #: the ``[requirements]`` table (:class:`orchestration.campaigns.robustness.Requirements`; defaults for the others)
+    requirements: dict = field(default_factory=dict)
+
+    def rules(self):
+        from orchestration.campaigns.robustness import Requirements
+
+        return Requirements(**self.requirements)
 
 
 def load_spec(path: Path | str) -> SweepSpec:
@@ -141,7 +147,7 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
     def fail(entry, what):
         raise SpecError(f"{source}: {entry}: {what}")
 
-    unknown = set(data) - {"sweep", "vary"}
+    unknown = set(data) - {"sweep", "vary", "requirements"}
     if unknown:
         fail("top level", f"unknown key(s) {', '.join(sorted(unknown))}")
     head = data.get("sweep", {})
@@ -189,15 +195,27 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
             rand[name] = {dist: list(args)}
         else:
             fail(f"vary.{name}", f"{value!r} must be a list (grid) or a table (distribution)")
+    from orchestration.campaigns.robustness import Requirements
     from orchestration.systems.scenarios import resolve
 
     try:
         resolve(head["base"])
     except ValueError as exc:
         fail("sweep.base", str(exc))
+    req = data.get("requirements", {})
+    if not isinstance(req, dict):
+        fail("requirements", "must be a table")
+    unknown = set(req) - {f.name for f in dataclasses.fields(Requirements)}
+    if unknown:
+        fail("requirements", f"unknown key(s) {', '.join(sorted(unknown))}; known: "
+                             f"{', '.join(f.name for f in dataclasses.fields(Requirements))}")
+    try:
+        Requirements(**req)
+    except ValueError as exc:
+        fail("requirements", str(exc))
     return SweepSpec(name=str(head.get("name", Path(source).stem)), base=head["base"], samples=samples, seed=seed,
                      engine=engine, stop_time=None if stop is None else float(stop), grid=grid, random=rand,
-                     source=source)
+                     source=source, requirements=dict(req))
 
 
 def _check_value(fail, entry, kind, v):
@@ -284,26 +302,87 @@ def run_case(spec_dict: dict, case: dict, fmu_dir: str, workdir: str | None = No
         result = run(system, engine=spec.engine, fmu_dir=fmu_dir, progress=False, keep_every=max(system.n_steps, 1),
                      workdir=Path(workdir) if workdir else None)
         if result.metrics is not None or len(result.data) > 1:
-            fs = compute_metrics(result)["followers"]
-            first = fs[0]
-            for table in ("table3", "table2"):
-                for metric, values in first[table].items():
-                    for w, v in enumerate(values, start=1):
-                        row[f"{metric}_w{w}"] = v
-            row["formation_error_final_m"] = max(f.get("formation_error_final_m", math.nan) for f in fs)
-            row["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
-            row["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
+            row.update(row_metrics(result, compute_metrics(result)))
         st = result.status
         row["status"] = st.status  # ok, failed, diverged, interrupted
-        row["success"] = bool(result.ok and row.get("formation_error_final_m", math.inf) < SUCCESS_FORMATION_ERROR)
         row["error"] = "" if result.ok else (st.message if st.status != "failed" else
                                             f"{st.component}: {st.call} at t = {st.time}: {st.message}")
     except Exception as exc:  # anything: recorded, the sweep goes on
         row["status"] = "failed"
-        row["success"] = False
         row["error"] = f"{type(exc).__name__}: {exc}"
+    apply_requirements(row, SweepSpec(**spec_dict))
     row["wall_time_s"] = time.perf_counter() - start
     return row
+
+
+def row_metrics(result, metrics: dict) -> dict:
+    """A case row's metrics from a run's ``metrics`` (``metrics.json``'s dict): Tables 3 and 2 of the first follower
+    per wheel (``IAVE_w1`` ...) and the worst follower's values the requirements read
+    (:attr:`orchestration.campaigns.robustness.Requirements.ROW_KEYS`)."""
+    fs = metrics["followers"]
+    if not fs:
+        return {}
+    out: dict[str, Any] = {}
+    for table in ("table3", "table2"):
+        for metric, values in fs[0][table].items():
+            for w, v in enumerate(values, start=1):
+                out[f"{metric}_w{w}"] = v
+    out["formation_error_final_m"] = max(f.get("formation_error_final_m", math.nan) for f in fs)
+    out["formation_error_after_settling_m"] = max(f.get(AFTER_SETTLING_KEY, math.nan) for f in fs)
+    out["wheel_speed_error_after_settling_rad_s"] = max(f[SPEED_ERROR_AFTER_KEY] for f in fs)
+    out["tau_max_abs"] = max(f["tau_commanded_max_abs"] for f in fs)
+    out["tau_applied_max_abs"] = max(f["tau_applied_max_abs"] for f in fs)
+    out["torque_ratio"] = max(f["tau_commanded_max_abs"] /
+                              result.system.component(f["components"]["plant"]).params()["robot"].tau_max for f in fs)
+    return out
+
+
+def load_case(path: Path | str):
+    """The sweep spec, the case row and the system of the case file ``DIR/cases/<id>.json`` (its sweep's
+    ``DIR/spec.json`` says the rest), for ``mwmr run --case``; SpecError when either cannot be read."""
+    path = Path(path)
+    try:
+        row = json.loads(path.read_text(encoding="utf-8-sig"))
+        data = json.loads((path.parent.parent / "spec.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise SpecError(f"{path}: not a case of a sweep folder (DIR/cases/<id>.json beside DIR/spec.json): {exc}") \
+            from None
+    if not (isinstance(row, dict) and isinstance(row.get("id"), str) and "sample" in row):
+        raise SpecError(f"{path}: no case row of mwmr sweep")
+    known = {f.name for f in dataclasses.fields(SweepSpec)}
+    spec = SweepSpec(**{k: v for k, v in data.items() if k in known})
+    case = {k: v for k, v in row.items() if k == "id" or k == "sample" or k in QUANTITIES}
+    return spec, row, case_system(spec, case)
+
+
+#: How close a replay's metrics must be to its case row's, relative to max(1, |value|) (``mwmr run --case``).
+REPLAY_TOLERANCE = 1e-12
+
+
+def replay_difference(row: dict, again: dict) -> tuple[float, str]:
+    """The largest relative difference (to max(1, |value|)) between a case row's metrics and a replay's ``again``,
+    and the key it is at ("" when every value is equal; NaN equals NaN, a value missing from the row differs)."""
+    worst, where = 0.0, ""
+    for key, value in again.items():
+        old = row.get(key)
+        if not isinstance(old, (int, float)) or isinstance(old, bool):
+            d = math.inf  # the row has no such number
+        elif math.isnan(value) and math.isnan(old):
+            d = 0.0
+        elif math.isfinite(value) and math.isfinite(old):
+            d = abs(value - old) / max(1.0, abs(old))
+        else:
+            d = 0.0 if value == old else math.inf
+        if d > worst:
+            worst, where = d, key
+    return worst, where
+
+
+def apply_requirements(row: dict, spec: SweepSpec) -> dict:
+    """``row`` with its pass/fail per requirement of ``spec`` (``req_<name>``) and ``success`` (all pass)."""
+    from orchestration.campaigns.robustness import apply
+
+    return apply(row, spec.rules())
 
 
 def finished_rows(out: Path) -> dict[str, dict]:
@@ -495,12 +574,38 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
         finally:  # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
             shutil.rmtree(work, ignore_errors=True)
             shutil.rmtree(scratch, ignore_errors=True)
-    rows = [done[c["id"]] for c in cases if c["id"] in done]
+    rows = [apply_requirements(done[c["id"]], spec) for c in cases if c["id"] in done]  # (this spec's requirements)
     summary = write_summary(out, rows)
     if rows:
-        from orchestration.campaigns.sweep_figures import write_sweep_figures
-
-        write_sweep_figures(spec, rows, out / "figures")
+        write_outputs(spec, rows, out)
     return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "failed_now": failures,
             "failed_total": sum(r["status"] != "ok" for r in rows), "ok_total": sum(r["status"] == "ok" for r in rows),
             "wall_time_s": time.perf_counter() - start, "summary": str(summary)}
+
+
+def write_outputs(spec: SweepSpec, rows: list[dict], out: Path) -> None:
+    """The sweep's figures and its robustness report (``report.md``, ``report.html``) from its case rows."""
+    from orchestration.campaigns.robustness import write_report
+    from orchestration.campaigns.sweep_figures import write_sweep_figures
+
+    write_sweep_figures(spec, rows, out / "figures")
+    write_report(spec, rows, out, spec.rules(), f"{len(rows)} case files in {out / 'cases'}")
+
+
+def report(out: Path | str) -> dict:
+    """Rewrite ``summary.csv``, the figures and the report of the sweep folder ``out`` from its case files and its
+    ``spec.json``, running nothing (``mwmr sweep --report DIR``)."""
+    out = Path(out)
+    try:
+        data = json.loads((out / "spec.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise SpecError(f"{out}: not a sweep folder (spec.json cannot be read: {exc})") from None
+    known = {f.name for f in dataclasses.fields(SweepSpec)}
+    spec = SweepSpec(**{k: v for k, v in data.items() if k in known})
+    rows = [apply_requirements(r, spec) for r in finished_rows(out).values()]
+    if not rows:
+        raise SpecError(f"{out}: no case file in {out / 'cases'}")
+    summary = write_summary(out, rows)
+    write_outputs(spec, rows, out)
+    return {"cases": len(rows), "summary": str(summary), "report": str(out / "report.md"),
+            "ok_total": sum(r["status"] == "ok" for r in rows), "successes": sum(r["success"] for r in rows)}

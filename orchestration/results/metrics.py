@@ -20,6 +20,7 @@ from orchestration.systems.chains import (
     AFTER_SETTLING_KEY,
     CONSTRAINT3,
     SETTLING_TIME,
+    SPEED_ERROR_AFTER_KEY,
     WHEELS,
     followers,
     formation_offset,
@@ -56,7 +57,7 @@ class MetricsAccumulator:
         a = {"t3": {k: np.zeros(4) for k in M.TABLE3}, "iae": np.zeros(4), "ise": np.zeros(4),
              "last_above": np.full(4, np.nan), "c3_actual": 0.0, "c3_desired": 0.0, "qp_failed": 0,
              "tau_cmd": math.nan, "tau_sat": math.nan, "err_final": math.nan, "err_max": -math.inf,
-             "err_max_after": -math.inf}
+             "err_max_after": -math.inf, "e1_max_after": -math.inf}
         a["cols"] = {"e1": self._cols(f["ctrl"], "e1", "_"), "e2": self._cols(f["ctrl"], "e2", "_"),
                      "f": self._cols(f["plant"], "f"), "f_hat": self._cols(f["ctrl"], "f_hat"),
                      "tau": self._cols(f["ctrl"], "tau"), "tau_sat": self._cols(f["plant"], "tau_sat"),
@@ -82,8 +83,12 @@ class MetricsAccumulator:
                 continue
             t, p, c = rows[:, 0], rows[:-1], rows[1:]
             shifted = lambda idx: np.vstack([c[:, idx], c[-1:, idx]])  # noqa: E731 - sampler values on t_p
-            for k, v in M.table3(t, shifted(cols["e1"]), shifted(cols["e2"])).items():
+            e1 = shifted(cols["e1"])
+            for k, v in M.table3(t, e1, shifted(cols["e2"])).items():
                 a["t3"][k] += v
+            settled = p[:, 0] >= SETTLING_TIME  # the samples t_p after the settling time
+            if settled.any():
+                a["e1_max_after"] = max(a["e1_max_after"], float(np.abs(e1[:-1][settled]).max()))
             err = rows[:, cols["f"]] - shifted(cols["f_hat"])
             a["iae"] += M.integral_abs(t, err)
             a["ise"] += M.integral_square(t, err)
@@ -132,6 +137,12 @@ class MetricsAccumulator:
             out["constraint3_desired_max"] = a["c3_desired"]
             out["qp_failed_samples"] = a["qp_failed"]
         out["constraint3_actual_max"] = a["c3_actual"]
+        if a["e1_max_after"] > -math.inf:
+            out[SPEED_ERROR_AFTER_KEY] = a["e1_max_after"]
+        else:
+            out[SPEED_ERROR_AFTER_KEY] = math.nan
+            not_available[SPEED_ERROR_AFTER_KEY] = (
+                f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s")
         out["tau_commanded_max_abs"] = a["tau_cmd"]
         out["tau_applied_max_abs"] = a["tau_sat"]
         out["not_available"] = not_available

@@ -16,6 +16,8 @@ from mwmr_blocks.kinematics import NULL_DIRECTION
 SETTLING_TIME = 20.0
 #: The metrics' key of the largest formation error after :data:`SETTLING_TIME` (``formation_error_max_after_20s_m``).
 AFTER_SETTLING_KEY = f"formation_error_max_after_{SETTLING_TIME:g}s_m"
+#: The metrics' key of the largest wheel-speed error |e1| (Eq. (37)) of any wheel after :data:`SETTLING_TIME`.
+SPEED_ERROR_AFTER_KEY = f"wheel_speed_error_max_after_{SETTLING_TIME:g}s_rad_s"
 WHEELS = (1, 2, 3, 4)
 #: Constraint (3): w1 + w2 - w3 - w4 = 0, the null direction of J (:data:`mwmr_blocks.kinematics.NULL_DIRECTION`).
 CONSTRAINT3 = NULL_DIRECTION

@@ -52,6 +52,13 @@ def follower_metrics(result, f: dict, threshold: float = CONVERGENCE_THRESHOLD) 
         r = result.system.ratio(result.system.component(mpc))
         status = sampled(result, f"{mpc}.qp_status")[:-1][::r]
         out["qp_failed_samples"] = int(np.sum(status == 2))
+    settled = t[:-1] >= SETTLING_TIME
+    key = f"wheel_speed_error_max_after_{SETTLING_TIME:g}s_rad_s"
+    if settled.any():
+        out[key] = float(np.abs(e1[:-1][settled]).max())
+    else:
+        out[key] = math.nan
+        not_available[key] = f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(t[-1]):g} s"
     w = wheel_matrix(result, plant, "w")
     out["constraint3_actual_max"] = float(np.abs(w @ np.array([1.0, 1.0, -1.0, -1.0])).max())
     out["tau_commanded_max_abs"] = float(np.abs(tau).max()) if tau.size else math.nan
