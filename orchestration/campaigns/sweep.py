@@ -565,7 +565,9 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
     start = time.perf_counter()
     failures = 0
     if todo:
-        work = out / ".work"  # where a LocalCluster's cases extract their FMUs
+        # where a LocalCluster's cases extract their FMUs: absolute (FMPy makes a file URI of it; a relative --out
+        # failed every case at fmi2Instantiate)
+        work = (out / ".work").resolve()
         work.mkdir(exist_ok=True)
         scratch = tempfile.mkdtemp(prefix="mwmr-dask-")
         try:
