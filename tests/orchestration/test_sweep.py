@@ -1,6 +1,7 @@
 """Sweeps on dask.distributed: expansion, failures, resume, determinism."""
 
 import csv
+import shutil
 
 import pytest
 
@@ -303,3 +304,60 @@ def test_a_signal_to_a_sweep_leaves_no_extracted_fmu_and_no_traceback(tmp_path, 
     time.sleep(1)
     assert list(tmpdir.iterdir()) == []
     assert sorted(p.name for p in out.iterdir()) == ["cases", "spec.json", "summary.csv"]
+
+
+def test_the_report_has_its_sections_and_the_html_holds_its_figures(first_sweep):
+    out, _, _ = first_sweep
+    report = (out / "report.md").read_text()
+    for section in ("## Requirements", "## Success per controller", "95 % Wilson interval",
+                    "## Influence of the quantities (Spearman's rho with success)", "## Degradation curves",
+                    "## Success maps over pairs of quantities", "## Metric distributions",
+                    "## Worst cases, with the command that replays each"):
+        assert section in report, section
+    assert f"mwmr run --case {out / 'cases'}" in report  # the failed case first
+    for name in ("degradation.png", "map_eso-asmc.png", "distributions.png"):
+        assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG" and f"figures/{name}" in report
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == 3 and 'src="figures/' not in page  # self-contained
+
+
+def test_the_report_is_rewritten_from_the_case_files_alone(first_sweep, tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "copy"
+    shutil.copytree(first_sweep[0], out)
+    (out / "report.md").unlink()
+    (out / "report.html").unlink()
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "cases").iterdir()}
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "sweep", "--report", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "8 cases" in proc.stdout and (out / "report.md").is_file() and (out / "report.html").is_file()
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "cases").iterdir()} == before  # nothing ran
+    bad = subprocess.run([sys.executable, "-m", "orchestration.cli", "sweep", "--report", str(tmp_path / "none")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "not a sweep folder" in bad.stderr
+
+
+def test_one_case_replays_exactly_and_a_changed_row_is_said(first_sweep, tmp_path, fmu_dir):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "copy"
+    shutil.copytree(first_sweep[0], out)
+    case = next(p for p in sorted((out / "cases").glob("*.json")) if json.loads(p.read_text())["status"] == "ok")
+    row = json.loads(case.read_text())
+    cmd = [sys.executable, "-m", "orchestration.cli", "run", "--case", str(case), "--fmu-dir", str(fmu_dir), "--quiet"]
+    proc = subprocess.run([*cmd, "--out", str(tmp_path / "replay")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert f"replay of case {row['id']}: its metrics equal the case's row" in proc.stdout
+    metrics = json.loads((tmp_path / "replay" / "metrics.json").read_text())["followers"][0]
+    for w in range(4):  # checked here too, against the row as the sweep wrote it
+        assert abs(metrics["table3"]["IAVE"][w] - row[f"IAVE_w{w + 1}"]) <= 1e-12 * max(1.0, abs(row[f"IAVE_w{w + 1}"]))
+    assert abs(metrics["formation_error_final_m"] - row["formation_error_final_m"]) <= 1e-12
+    assert (tmp_path / "replay" / "figures" / "trajectories.png").is_file()
+    case.write_text(json.dumps({**row, "IAVE_w1": row["IAVE_w1"] * (1 + 1e-9)}))
+    proc = subprocess.run([*cmd, "--out", str(tmp_path / "r2")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and "the replay differs from the case's row: IAVE_w1" in proc.stderr

@@ -1,0 +1,1 @@
+"""Private copy of mwmr_blocks and the FormationMPC adapter (see fmus.build)."""

@@ -1,0 +1,1 @@
+"""Private copy of mwmr_blocks and the MecanumLeader adapter (see fmus.build)."""

@@ -1,0 +1,135 @@
+"""Wheel dynamics (7)-(11), (29)-(30), disturbances and fixed-step integrators.
+
+The matrices are built once with numpy (:func:`mass_matrix`, :func:`friction_matrix`); the per-step arithmetic
+works on plain floats (:func:`matvec`, the integrators), see :mod:`mwmr_blocks.block`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .params import DisturbanceParams, RobotParams
+
+#: Number of wheels of a Mecanum robot.
+N_WHEELS = 4
+
+Matrix = tuple[tuple[float, ...], ...]
+
+
+def mass_matrix(robot: RobotParams) -> np.ndarray:
+    """M_n of Eqs. (7)-(8).
+
+    ``C = m R^2/8 + Iz R^2/(16 (L+l)^2) + Iw``, ``D = Iz R^2/(16 (L+l)^2)``,
+    ``F = m R^2/8 - Iz R^2/(16 (L+l)^2)``.  Adopted: the paper's ``(L+1)^2`` in C is read as ``(L+l)^2``.
+    """
+    R, a = robot.R, robot.L + robot.l
+    d = robot.Iz * R**2 / (16.0 * a**2)
+    c = robot.m * R**2 / 8.0 + d + robot.Iw
+    f = robot.m * R**2 / 8.0 - d
+    return np.array(
+        [
+            [c, -d, d, f],
+            [-d, c, f, d],
+            [d, f, c, -d],
+            [f, d, -d, c],
+        ]
+    )
+
+
+def friction_matrix(robot: RobotParams) -> np.ndarray:
+    """H_n = diag(lambda_i) of Eq. (9)."""
+    return robot.lam * np.eye(N_WHEELS)
+
+
+def rows(matrix: np.ndarray) -> Matrix:
+    """A matrix as a tuple of rows of Python floats (for :func:`matvec3`, :func:`matvec4`)."""
+    return tuple(tuple(r) for r in np.asarray(matrix, dtype=float).tolist())
+
+
+def matvec3(m: Matrix, v: Sequence[float]) -> list[float]:
+    """``m @ v`` on floats for a matrix of three columns (a body-velocity vector ``v``, e.g. ``J+ v`` of (2))."""
+    v1, v2, v3 = v
+    return [a * v1 + b * v2 + c * v3 for a, b, c in m]
+
+
+def matvec4(m: Matrix, v: Sequence[float]) -> list[float]:
+    """``m @ v`` on floats for a matrix of four columns (a wheel vector ``v``; rows of :func:`rows`)."""
+    v1, v2, v3, v4 = v
+    return [a * v1 + b * v2 + c * v3 + d * v4 for a, b, c, d in m]
+
+
+def saturate(tau: Sequence[float], tau_max: float) -> list[float]:
+    """sat(tau) of Eq. (30): each torque clipped to ``[-tau_max, tau_max]``."""
+    return [min(max(x, -tau_max), tau_max) for x in tau]
+
+
+class Disturbance:
+    """The total disturbance f_dis(t) of Eq. (29) (rad/s^2), see :class:`DisturbanceParams`: ``paper``
+    ``A [-sin(w t), sin(w t), -cos(w t), cos(w t)]``, ``sinusoid`` ``a_i sin(w t + phi_i) + c_i``, ``none``."""
+
+    def __init__(self, params: DisturbanceParams):
+        self.params = params
+        self._terms = tuple(zip(*(tuple(map(float, v)) for v in (params.amplitudes, params.phases, params.offsets))))
+
+    def __call__(self, t: float) -> list[float]:
+        p = self.params
+        if p.kind == "paper":
+            s, c = p.amplitude * math.sin(p.omega * t), p.amplitude * math.cos(p.omega * t)
+            return [-s, s, -c, c]
+        if p.kind == "none":
+            return [0.0] * N_WHEELS
+        wt = p.omega * t
+        return [a * math.sin(wt + phi) + c for a, phi, c in self._terms]
+
+
+Rhs = Callable[[float, list], list]
+
+
+def euler_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
+    """One forward Euler step."""
+    return [xi + h * ki for xi, ki in zip(x, f(t, x))]
+
+
+def rk4_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
+    """One classical fourth-order Runge-Kutta step."""
+    hh = 0.5 * h
+    k1 = f(t, x)
+    k2 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k1)])
+    k3 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k2)])
+    k4 = f(t + h, [xi + h * ki for xi, ki in zip(x, k3)])
+    h6 = h / 6.0
+    return [xi + h6 * (a + 2.0 * b + 2.0 * c + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
+
+
+STEPPERS = {"euler": euler_step, "rk4": rk4_step}
+
+
+#: The stability interval of each fixed-step method on the negative real axis: a linear mode of rate ``r`` (1/s)
+#: decays under the method only while ``r h`` stays below this (forward Euler: 2; classical RK4: the real root
+#: of ``|1 + z + z^2/2 + z^3/6 + z^4/24| = 1``, 2.785).
+STABILITY_INTERVAL = {"euler": 2.0, "rk4": 2.785}
+
+
+def stable_step(rate: float, method: str) -> float:
+    """The longest step of ``method`` that keeps a decaying mode of ``rate`` (1/s) decaying (inf for rate 0)."""
+    return STABILITY_INTERVAL[method] / rate if rate > 0 else math.inf
+
+
+def integrate(f: Rhs, t: float, x: Sequence[float], dt: float, method: str, substeps: int = 1) -> list[float]:
+    """Advance ``x`` (floats) from ``t`` to ``t + dt`` with ``substeps`` equal fixed steps of ``method``.
+
+    Sub-step times are ``t + i * dt / substeps`` (computed, never accumulated)."""
+    try:
+        stepper = STEPPERS[method]
+    except KeyError:
+        raise ValueError(f"method = {method!r} is invalid: must be one of {', '.join(STEPPERS)}") from None
+    x = list(x)
+    if substeps == 1:
+        return stepper(f, t, x, dt)
+    h = dt / substeps
+    for i in range(substeps):
+        x = stepper(f, t + i * h, x, h)
+    return x

@@ -1,0 +1,1 @@
+"""Private copy of mwmr_blocks and the MecanumPlant adapter (see fmus.build)."""

@@ -1,0 +1,244 @@
+"""Wheel-level dynamics control, Section 4 and Eqs. (31)-(46).
+
+One block, :class:`WheelController`, with the law chosen by name (``eso-asmc``, ``smc``, ``ratsmc``).
+Every law computes an acceleration command ``a`` and the block applies the common torque map
+``tau = M_n a + H_n w`` of (42), (45), (46) with the *nominal* robot, so no law repeats it.
+
+The block is sampled: at each call (time t) it reads ``w_d``, ``w_d_dot`` and ``w``, computes the torque,
+holds it over ``[t, t + dt)`` and advances its internal states (ESO, integrals, adaptive gains) by forward
+Euler sub-steps of ``dt``.  The outputs returned are those computed at t.  The arithmetic is per wheel on
+floats (every gain matrix of the paper is a multiple of the identity but ``M_n``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .block import Sampler, State, StepOut, names
+from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows, saturate
+from .params import ControllerParams, ESOParams, RobotParams
+from .plant import WHEELS
+from .registry import CONTROL_LAWS
+from .mpc import W_D, W_D_DOT
+
+Vec = list[float]
+
+TAU = names("tau", 4)
+F_HAT = names("f_hat", 4)
+S = names("s", 4)
+E1 = names("e1_", 4)
+E2 = names("e2_", 4)
+
+
+def sig(e: float, power: float) -> float:
+    """``sig^a(e) = |e|^a sgn(e)`` of Eq. (46)."""
+    return math.copysign(abs(e) ** power, e) if e else 0.0
+
+
+def sgn(x: float) -> float:
+    """``sgn`` of Eq. (45) (zero at zero)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+
+
+class ESO:
+    """Extended state observer (32): ``w_hat_dot = -M^-1 H w_hat + f_hat + M^-1 sat(tau) + K_z1 (w - w_hat)``,
+    ``f_hat_dot = K_z2 (w - w_hat)``, with the nominal M, H.  Error dynamics (33):
+    ``A_tilde = [[-M^-1 H - K_z1, I], [-K_z2, 0]]``."""
+
+    def __init__(self, params: ESOParams, robot: RobotParams):
+        self.params = params
+        self.robot = robot
+        M_inv = np.linalg.inv(mass_matrix(robot))
+        self.M_inv = M_inv
+        self.M_inv_H = M_inv @ friction_matrix(robot)
+        self._M_inv, self._M_inv_H = rows(M_inv), rows(self.M_inv_H)
+
+    def error_matrix(self) -> np.ndarray:
+        """``A_tilde`` of Eq. (33); Hurwitz for the adopted gains."""
+        I = np.eye(N_WHEELS)
+        return np.block([[-self.M_inv_H - self.params.kz1 * I, I], [-self.params.kz2 * I, np.zeros((4, 4))]])
+
+    def drive(self, tau: Vec) -> Vec:
+        """``M^-1 sat(tau)`` of (32) for the commanded torque ``tau`` (saturated here)."""
+        return matvec4(self._M_inv, saturate(tau, self.robot.tau_max))
+
+    def derivative(self, w_hat: Vec, f_hat: Vec, w: Vec, drive: Vec) -> tuple[Vec, Vec]:
+        """Right-hand side of (32) for ``(w_hat, f_hat)``; ``drive`` is :meth:`drive` of the held torque."""
+        kz1, kz2 = self.params.kz1, self.params.kz2
+        w_err = [a - b for a, b in zip(w, w_hat)]
+        friction = matvec4(self._M_inv_H, w_hat)
+        w_hat_dot = [-h + f + d + kz1 * e for h, f, d, e in zip(friction, f_hat, drive, w_err)]
+        return w_hat_dot, [kz2 * e for e in w_err]
+
+
+class ControlLaw:
+    """A law gives ``command`` (acceleration command, sliding variable, disturbance estimate, per wheel, and
+    what its update needs of them, ``aux``) and ``advance`` (its own states' forward-Euler update over ``dt``).
+    ``e2 = int e1`` is kept by the block for every law.  Law states are lists of floats here and numpy arrays
+    in the block's state."""
+
+    def __init__(self, params: ControllerParams):
+        self.params = params
+
+    def initial_state(self) -> State:
+        return {}
+
+    def command(self, state: dict, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec, object]:
+        raise NotImplementedError  # pragma: no cover - interface
+
+    def prepare(self, tau: Vec) -> object:
+        """What ``advance`` needs of the held torque, computed once per call (the ESO's drive)."""
+        return None
+
+    def advance(self, state: dict, aux: object, s: Vec, w: Vec, held: object, dt: float) -> dict:
+        return {}
+
+
+class ESOASMC(ControlLaw):
+    """ESO-ASMC, Eqs. (37)-(42) with the ESO (32).
+
+    ``s = e1 + K1 e2`` (38); ``sat(s_i/chi)`` (39); ``s_delta = s - chi sat(s)``;
+    ``k2_i_dot = Upsilon_i |s_delta_i|``, ``k3_i_dot = zeta_i s_delta_i^2`` (40);
+    ``a = K1 e1 + w_d_dot + K2 sat(s) + K3 s_delta - f_hat`` (42, without the proof-only ``dtau``)."""
+
+    def __init__(self, params: ControllerParams):
+        super().__init__(params)
+        self.eso = ESO(params.eso, params.robot)
+
+    def initial_state(self) -> State:
+        g = self.params.asmc
+        return {
+            "w_hat": np.asarray(self.params.w_hat0, dtype=float),
+            "f_hat": np.zeros(N_WHEELS),
+            "k2": np.full(N_WHEELS, g.k2_0),
+            "k3": np.full(N_WHEELS, g.k3_0),
+        }
+
+    def command(self, state, e1, e2, w_d_dot):
+        K1, chi = self.params.asmc.K1, self.params.asmc.chi
+        s = [a + K1 * b for a, b in zip(e1, e2)]  # (38)
+        f_hat = state["f_hat"]
+        a, s_delta = [], []
+        for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state["k2"], state["k3"], f_hat):
+            sat_s = min(max(si / chi, -1.0), 1.0)  # sat(s_i / chi) (39)
+            sd = si - chi * sat_s  # s_delta
+            a.append(K1 * e + wdd + k2 * sat_s + k3 * sd - fh)  # (42)
+            s_delta.append(sd)
+        return a, s, f_hat, s_delta
+
+    def prepare(self, tau):
+        return self.eso.drive(tau)
+
+    def advance(self, state, s_delta, s, w, held, dt):
+        g = self.params.asmc
+        w_hat_dot, f_hat_dot = self.eso.derivative(state["w_hat"], state["f_hat"], w, held)
+        return {
+            "w_hat": [x + dt * d for x, d in zip(state["w_hat"], w_hat_dot)],
+            "f_hat": [x + dt * d for x, d in zip(state["f_hat"], f_hat_dot)],
+            "k2": [k + dt * g.upsilon * abs(sd) for k, sd in zip(state["k2"], s_delta)],  # (40)
+            "k3": [k + dt * g.zeta * sd**2 for k, sd in zip(state["k3"], s_delta)],
+        }
+
+
+class SMC(ControlLaw):
+    """Conventional SMC, Eq. (45): ``s = e1 + K1 e2``, ``a = K1 e1 + w_d_dot + K2 sgn(s) + K3 s``;
+    no disturbance estimate (``f_hat = 0``)."""
+
+    def command(self, state, e1, e2, w_d_dot):
+        g = self.params.smc
+        s = [a + g.K1 * b for a, b in zip(e1, e2)]
+        a = [g.K1 * e + wdd + g.K2 * sgn(si) + g.K3 * si for e, si, wdd in zip(e1, s, w_d_dot)]
+        return a, s, [0.0] * N_WHEELS, None
+
+
+class RATSMC(ControlLaw):
+    """RATSMC, Eq. (46): ``s = e1 + int(c1 sig^s1(e1) + c2 sig^s2(e1))`` (the integral sign lost in print),
+    ``a = K2 |s|^nu sgn(s) + K3 s + w_d_dot + c1 sig^s1(e1) + c2 sig^s2(e1) - f_hat``,
+    ``f_hat_dot = varsigma1 s``."""
+
+    def initial_state(self) -> State:
+        return {"sigma_int": np.zeros(N_WHEELS), "f_hat": np.zeros(N_WHEELS)}
+
+    def _terminal(self, e1: Vec) -> Vec:
+        g = self.params.ratsmc
+        return [g.c1 * sig(e, g.sigma1) + g.c2 * sig(e, g.sigma2) for e in e1]
+
+    def command(self, state, e1, e2, w_d_dot):
+        g = self.params.ratsmc
+        terminal = self._terminal(e1)
+        s = [e + i for e, i in zip(e1, state["sigma_int"])]
+        f_hat = state["f_hat"]
+        a = [g.K2 * sig(si, g.nu) + g.K3 * si + wdd + term - fh
+             for si, wdd, term, fh in zip(s, w_d_dot, terminal, f_hat)]
+        return a, s, f_hat, terminal
+
+    def advance(self, state, terminal, s, w, held, dt):
+        g = self.params.ratsmc
+        return {
+            "sigma_int": [i + dt * term for i, term in zip(state["sigma_int"], terminal)],
+            "f_hat": [f + dt * g.varsigma1 * si for f, si in zip(state["f_hat"], s)],
+        }
+
+
+LAWS = {"eso-asmc": ESOASMC, "smc": SMC, "ratsmc": RATSMC}
+if tuple(LAWS) != CONTROL_LAWS:  # pragma: no cover - a law added in one place only
+    raise RuntimeError(f"mwmr_blocks.registry.CONTROL_LAWS {CONTROL_LAWS} and LAWS {tuple(LAWS)} differ")
+#: Relative tolerance when a communication step is cut into sub-steps (dt = max_substep is one sub-step).
+SUBSTEP_RTOL = 1e-9
+#: The most observer sub-steps one communication step may take (at max_substep = 0.1 s: 1000 s), so that a call
+#: returns in bounded time (about 20 us of Python per sub-step); a longer step is refused.
+MAX_SUBSTEPS = 10_000
+
+
+class WheelController(Sampler):
+    """The dynamics controller of one robot: inputs ``w_d1..4``, ``w_d_dot1..4``, ``w1..4``; outputs the
+    commanded torque ``tau1..4`` (unsaturated; the plant saturates), ``f_hat1..4``, ``s1..4``,
+    ``e1_1..4 = w_d - w`` and ``e2_1..4 = int e1`` (37), all computed at the call time and held."""
+
+    inputs = W_D + W_D_DOT + WHEELS
+    outputs = TAU + F_HAT + S + E1 + E2
+
+    def __init__(self, params: ControllerParams | None = None):
+        self.params = params or ControllerParams()
+        self.law: ControlLaw = LAWS[self.params.controller](self.params)
+        self.M = mass_matrix(self.params.robot)
+        self.H = friction_matrix(self.params.robot)
+        self._M = rows(self.M)
+        self._lam = float(self.params.robot.lam)  # H_n = lambda I (9)
+
+    def _substeps(self, dt: float) -> int:
+        return max(1, math.ceil(dt / self.params.max_substep * (1.0 - SUBSTEP_RTOL)))
+
+    def check_step(self, dt: float) -> None:
+        """At most :data:`MAX_SUBSTEPS` observer sub-steps of at most ``max_substep`` (bounded time per call)."""
+        super().check_step(dt)
+        n = self._substeps(dt)
+        if n > MAX_SUBSTEPS:
+            raise ValueError(f"step {dt!r} s needs {n} observer sub-steps of at most max_substep = "
+                             f"{self.params.max_substep!r} s; at most {MAX_SUBSTEPS} per step: take a shorter step")
+
+    def initial_sampler_state(self) -> State:
+        state = {"e2": np.zeros(N_WHEELS)}
+        state.update(self.law.initial_state())
+        return state
+
+    def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+        w_d, w_d_dot, w = u[0:4], u[4:8], u[8:12]
+        e1 = [a - b for a, b in zip(w_d, w)]  # (37)
+        law_state = {k: v.tolist() for k, v in state.items() if k != "held"}
+        e2 = law_state["e2"]
+        a, s, f_hat, aux = self.law.command(law_state, e1, e2, w_d_dot)
+        tau = [ma + self._lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
+        values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
+        # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
+        n = self._substeps(dt)
+        h = dt / n
+        held = self.law.prepare(tau)
+        for _ in range(n):
+            law_state.update(self.law.advance(law_state, aux, s, w, held, h))
+        new = {k: np.array(v) for k, v in law_state.items()}
+        new["e2"] = np.array([b + dt * a for a, b in zip(e1, e2)])
+        return new, values, None
