@@ -312,7 +312,7 @@ def _sweep(args) -> int:
 def _bench(args) -> int:
     from orchestration.campaigns.bench import main as bench_main
 
-    return bench_main(args.quick, args.json, args.fmu_dir, long=args.long)
+    return bench_main(args.quick, args.json, args.fmu_dir, long=args.long, sweep=args.sweep)
 
 
 EXAMPLES = """examples:
@@ -468,6 +468,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--long", action="store_true",
                    help="only the long-run benchmark: the paper scenario for 80 s, 1 h and 10 h of simulated time "
                         "(wall time, peak RSS, what writing results.csv costs; about 15 minutes)")
+    p.add_argument("--sweep", action="store_true",
+                   help="only the sweep throughput: the same cases in one process and through dask with 1 and 2 "
+                        "workers (cases per second per worker, the scheduler's overhead; about 3 minutes)")
     _fmu_dir_option(p)
     p.set_defaults(func=_bench)
     return parser

@@ -361,7 +361,61 @@ def bench_long_runs(stops=LONG_RUNS, fmu_dir=None, out_dir: Path | str | None = 
     return out
 
 
-def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False) -> int:
+#: The throughput benchmark: cases (paired draws of the robustness study's quantities) and their stop time, s.
+SWEEP_CASES, SWEEP_STOP = 40, 20.0
+QUICK_SWEEP_CASES, QUICK_SWEEP_STOP = 4, 1.0
+
+
+def bench_sweep(n_cases: int, stop_time: float, fmu_dir=None, workers=(1, 2)) -> dict:
+    """Sweep throughput: the same ``n_cases`` cases (FMU engine) run one after the other in this process, then
+    through a dask scheduler with each number of ``workers`` (a LocalCluster, as ``mwmr sweep`` makes; an external
+    scheduler's workers run the same ``run_case``): cases per second, per worker, and the scheduler's overhead
+    ``1 - (rate per worker) / (one-process rate)`` (on a machine with fewer cores than workers it includes the
+    workers' sharing of the cores)."""
+    import dataclasses
+    import tempfile
+
+    from fmus.build import ensure_built, resolve_fmu_dir
+
+    from .sweep import expand, run_case, spec_from_dict, sweep
+
+    spec_data = {"sweep": {"name": "bench", "base": "paper", "samples": n_cases, "seed": 1, "engine": "fmpy",
+                           "stop_time": stop_time},
+                 "vary": {"mass_scale": {"uniform": [0.8, 1.2]}, "disturbance_scale": {"uniform": [0.5, 2.0]}}}
+    spec = spec_from_dict(spec_data, "<bench>")
+    folder = str(resolve_fmu_dir(fmu_dir).resolve())
+    ensure_built(folder)
+    cases = list(expand(spec))
+    run_case(dataclasses.asdict(spec), cases[0], folder)  # warm-up: imports, the FMUs' first extraction
+    start = time.perf_counter()
+    rows = [run_case(dataclasses.asdict(spec), c, folder) for c in cases]
+    one = len(rows) / (time.perf_counter() - start)
+    out = {"cases": len(cases), "stop_time_s": stop_time, "cases_per_s": {"one_process": one},
+           "cases_per_s_per_worker": {}, "scheduler_overhead": {}}
+    for w in workers:
+        with tempfile.TemporaryDirectory(prefix="mwmr-bench-sweep-") as tmp:
+            sweep(spec, Path(tmp) / "s", workers=w, fmu_dir=folder, progress=False)  # warm-up: the cluster's start
+            start = time.perf_counter()
+            res = sweep(spec, Path(tmp) / "s2", workers=w, fmu_dir=folder, progress=False)
+            rate = res["cases"] / (time.perf_counter() - start)
+        out["cases_per_s"][f"{w}_workers"] = rate
+        out["cases_per_s_per_worker"][str(w)] = rate / w
+        out["scheduler_overhead"][str(w)] = 1 - rate / w / one
+    return out
+
+
+def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False, sweep: bool = False) -> int:
+    if sweep:
+        res = {"machine": machine(), "sweep": bench_sweep(QUICK_SWEEP_CASES if quick else SWEEP_CASES,
+                                                          QUICK_SWEEP_STOP if quick else SWEEP_STOP, fmu_dir)}
+        v = res["sweep"]
+        print(f"sweep of {v['cases']} cases of {v['stop_time_s']:g} s: one process {v['cases_per_s']['one_process']:.3f} "
+              "cases/s; " + "; ".join(f"{w} worker(s) {v['cases_per_s_per_worker'][w]:.3f} cases/s per worker "
+                                      f"(overhead {100 * v['scheduler_overhead'][w]:.1f} %)"
+                                      for w in v["cases_per_s_per_worker"]))
+        if json_path:
+            Path(json_path).write_text(json.dumps(res, indent=2))
+        return 0
     if long:
         res = {"machine": machine(), "long_runs": bench_long_runs(QUICK_LONG_RUNS if quick else LONG_RUNS, fmu_dir)}
         for stop, v in res["long_runs"].items():
