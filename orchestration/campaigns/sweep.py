@@ -32,6 +32,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import shutil
@@ -515,8 +516,11 @@ def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, pr
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread() else None
         try:
             with dask.config.set({"temporary-directory": scratch}):
+                # silence_logs: the workers' own log lines (at the cluster's close, heartbeats that find the
+                # scheduler gone print tracebacks); a case's failure is in its row, not in a log
                 cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                       processes=True, dashboard_address=":0", local_directory=scratch)
+                                       processes=True, dashboard_address=":0", local_directory=scratch,
+                                       silence_logs=logging.CRITICAL)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)

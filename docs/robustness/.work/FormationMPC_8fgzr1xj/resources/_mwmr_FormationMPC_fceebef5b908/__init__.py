@@ -1,1 +1,0 @@
-"""Private copy of mwmr_blocks and the FormationMPC adapter (see fmus.build)."""

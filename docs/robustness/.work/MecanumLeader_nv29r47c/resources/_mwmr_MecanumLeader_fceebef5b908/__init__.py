@@ -1,1 +1,0 @@
-"""Private copy of mwmr_blocks and the MecanumLeader adapter (see fmus.build)."""
