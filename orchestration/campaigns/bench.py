@@ -7,6 +7,7 @@ percentiles over repeats.  Nothing here asserts a time: the test suite runs ``--
 from __future__ import annotations
 
 import json
+import logging
 import os
 import platform
 import shutil
@@ -369,9 +370,9 @@ QUICK_SWEEP_CASES, QUICK_SWEEP_STOP = 4, 1.0
 def bench_sweep(n_cases: int, stop_time: float, fmu_dir=None, workers=(1, 2)) -> dict:
     """Sweep throughput: the same ``n_cases`` cases (FMU engine) run one after the other in this process, then
     through a dask scheduler with each number of ``workers`` (a LocalCluster, as ``mwmr sweep`` makes; an external
-    scheduler's workers run the same ``run_case``): cases per second, per worker, and the scheduler's overhead
-    ``1 - (rate per worker) / (one-process rate)`` (on a machine with fewer cores than workers it includes the
-    workers' sharing of the cores)."""
+    scheduler's workers run the same ``run_case``), timed from the first submission to the last row written:
+    cases per second, per worker, and the scheduler's overhead ``1 - (rate per worker) / (one-process rate)``
+    (with as many workers as cores it includes their sharing of the cores with the scheduler and the client)."""
     import dataclasses
     import tempfile
 
@@ -392,12 +393,21 @@ def bench_sweep(n_cases: int, stop_time: float, fmu_dir=None, workers=(1, 2)) ->
     one = len(rows) / (time.perf_counter() - start)
     out = {"cases": len(cases), "stop_time_s": stop_time, "cases_per_s": {"one_process": one},
            "cases_per_s_per_worker": {}, "scheduler_overhead": {}}
+    from dask.distributed import LocalCluster
+
     for w in workers:
-        with tempfile.TemporaryDirectory(prefix="mwmr-bench-sweep-") as tmp:
-            sweep(spec, Path(tmp) / "s", workers=w, fmu_dir=folder, progress=False)  # warm-up: the cluster's start
-            start = time.perf_counter()
-            res = sweep(spec, Path(tmp) / "s2", workers=w, fmu_dir=folder, progress=False)
-            rate = res["cases"] / (time.perf_counter() - start)
+        # a running cluster, given by address as --scheduler gives one; its workers warmed up by a first sweep (a
+        # cold worker's first case imports the packages and loads the FMUs: seconds, once per worker); then the
+        # cases timed from the first submission to the last row written (no report at the end)
+        with tempfile.TemporaryDirectory(prefix="mwmr-bench-sweep-") as tmp, \
+                LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0",
+                             local_directory=tmp, silence_logs=logging.CRITICAL) as cluster:
+            warm = dataclasses.replace(spec, seed=spec.seed + 1, samples=w)  # other cases: nothing to resume
+            sweep(warm, Path(tmp) / "warm", scheduler=cluster.scheduler_address, fmu_dir=folder, progress=False,
+                  report=False)
+            res = sweep(spec, Path(tmp) / "s", scheduler=cluster.scheduler_address, fmu_dir=folder, progress=False,
+                        report=False)
+            rate = res["cases"] / res["cases_wall_time_s"]
         out["cases_per_s"][f"{w}_workers"] = rate
         out["cases_per_s_per_worker"][str(w)] = rate / w
         out["scheduler_overhead"][str(w)] = 1 - rate / w / one

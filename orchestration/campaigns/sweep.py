@@ -471,10 +471,11 @@ SWEEP_LOCK = ".mwmr-sweep.lock"
 
 def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, workers: int | None = None,
           limit: int | None = None, stop_time: float | None = None, fmu_dir: Path | str | None = None,
-          progress: bool | None = None, keep_failed: bool = False) -> dict:
+          progress: bool | None = None, keep_failed: bool = False, report: bool = True) -> dict:
     """Run the spec's cases that ``out`` does not hold yet (made under the same settings: see
     :func:`context_hash`), and again those that failed unless ``keep_failed``; return counts and the summary
-    path."""
+    path (and ``cases_wall_time_s``, the cases' share of ``wall_time_s``).  ``report=False``: no figures and no
+    report at the end (:func:`report` writes them later from the case files)."""
     import dataclasses
 
     try:
@@ -493,12 +494,13 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
     from orchestration.results.outdir import locked
 
     with locked(out, SWEEP_LOCK):  # one sweep per folder (FolderInUse names the other one)
-        return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed)
+        return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed, report)
 
 
 def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work, scratch) -> int:
     """Run the cases ``todo`` on a cluster (an existing scheduler's, else a LocalCluster made here), writing each
-    one's row as it finishes; the number that failed."""
+    one's row as it finishes; the number that failed and the seconds from the first case's submission to the last
+    one's row (the cluster up: its start is not in it)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -529,6 +531,7 @@ def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, pr
         # a LocalCluster's workers extract into the sweep's folder (removed below however they end); the
         # workers of an existing scheduler, maybe on other machines, into their own temporary folder
         where = None if scheduler else str(work)
+        submitted = time.perf_counter()
         futures = {client.submit(run_case, spec_dict, c, fmu_dir, where, key=f"case-{c['id']}", pure=False): c
                    for c in todo}
         bar = Progress(len(todo), spec.name, "case", progress)
@@ -545,14 +548,15 @@ def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, pr
             write_summary(out, list(done.values()))
             bar.update(1)
         bar.close()
+        elapsed = time.perf_counter() - submitted
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return failures
+    return failures, elapsed
 
 
-def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed) -> dict:
+def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed, report=True) -> dict:
     import dataclasses
 
     from fmus.build import ensure_built, resolve_fmu_dir
@@ -567,7 +571,7 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
         ensure_built(fmu_dir)  # once, here: the workers only read them
     spec_dict = dataclasses.asdict(spec)
     start = time.perf_counter()
-    failures = 0
+    failures, cases_wall = 0, 0.0
     if todo:
         # where a LocalCluster's cases extract their FMUs: absolute (FMPy makes a file URI of it; a relative --out
         # failed every case at fmi2Instantiate)
@@ -575,18 +579,18 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
         work.mkdir(exist_ok=True)
         scratch = tempfile.mkdtemp(prefix="mwmr-dask-")
         try:
-            failures = _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work,
-                                  scratch)
+            failures, cases_wall = _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir,
+                                              progress, work, scratch)
         finally:  # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
             shutil.rmtree(work, ignore_errors=True)
             shutil.rmtree(scratch, ignore_errors=True)
     rows = [apply_requirements(done[c["id"]], spec) for c in cases if c["id"] in done]  # (this spec's requirements)
     summary = write_summary(out, rows)
-    if rows:
+    if rows and report:
         write_outputs(spec, rows, out)
     return {"cases": len(cases), "ran": len(todo), "skipped": len(cases) - len(todo), "failed_now": failures,
             "failed_total": sum(r["status"] != "ok" for r in rows), "ok_total": sum(r["status"] == "ok" for r in rows),
-            "wall_time_s": time.perf_counter() - start, "summary": str(summary)}
+            "wall_time_s": time.perf_counter() - start, "cases_wall_time_s": cases_wall, "summary": str(summary)}
 
 
 def write_outputs(spec: SweepSpec, rows: list[dict], out: Path) -> None:
