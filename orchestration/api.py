@@ -109,17 +109,18 @@ def figures(result: RunResult, out_dir: str | Path) -> list[Path]:
 
 def sweep(spec, out_dir: str | Path, *, scheduler: str | None = None, workers: int | None = None,
           limit: int | None = None, stop_time: float | None = None, fmu_dir: str | Path | None = None,
-          progress: bool | None = False, keep_failed: bool = False) -> dict:
+          progress: bool | None = False, keep_failed: bool = False, report: bool = True) -> dict:
     """Run a sweep (``mwmr sweep``): ``spec`` a spec file (TOML), a :class:`SweepSpec` or the spec as a dict (its
     ``[sweep]`` and ``[vary]`` tables).  Returns the counts (``cases``, ``ran``, ``failed_total``, ...) and the
     path of ``summary.csv`` (``summary``); :func:`read_summary` reads it back.  ``scheduler``: the address of an
-    existing dask scheduler (default: a local cluster of ``workers`` processes)."""
+    existing dask scheduler (default: a local cluster of ``workers`` processes).  ``report``: write its robustness
+    report and figures at the end (``report.md``, ``report.html``)."""
     if isinstance(spec, dict):
         spec = spec_from_dict(spec, "<api>")
     elif not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     return run_sweep(spec, Path(out_dir), scheduler=scheduler, workers=workers, limit=limit, stop_time=stop_time,
-                     fmu_dir=fmu_dir, progress=progress, keep_failed=keep_failed)
+                     fmu_dir=fmu_dir, progress=progress, keep_failed=keep_failed, report=report)
 
 
 def read_summary(out_dir: str | Path, pandas: bool = False):

@@ -89,7 +89,8 @@ def test_a_system_built_in_code_from_the_dataclasses_validates_and_runs():
 def test_a_sweep_from_python_reads_back_as_rows_and_as_a_dataframe(tmp_path, fmu_paths):
     spec = {"sweep": {"name": "api", "base": "paper", "samples": 2, "seed": 3, "engine": "direct", "stop_time": 1.0},
             "vary": {"mass_scale": {"uniform": [0.9, 1.1]}}}
-    res = mwmr.sweep(spec, tmp_path / "s", workers=1, fmu_dir=next(iter(fmu_paths.values())).parent)
+    res = mwmr.sweep(spec, tmp_path / "s", workers=1, fmu_dir=next(iter(fmu_paths.values())).parent, report=False)
+    assert not (tmp_path / "s" / "report.md").exists()
     assert res["cases"] == 2 and res["failed_total"] == 0
     rows = mwmr.read_summary(tmp_path / "s")
     frame = mwmr.read_summary(tmp_path / "s", pandas=True)

@@ -45,7 +45,7 @@ def first_sweep(tmp_path_factory, fmu_dir, scheduler):
     out = tmp_path_factory.mktemp("sweep")
     spec = spec_from_dict(SPEC, "<test>")
     # first a part of the campaign, as if interrupted (its own LocalCluster) ...
-    part = sweep(spec, out, workers=2, limit=5, fmu_dir=fmu_dir, progress=False)
+    part = sweep(spec, out, workers=2, limit=5, fmu_dir=fmu_dir, progress=False, report=False)
     # ... then the whole of it into the same folder, on the running cluster: it resumes
     full = sweep(spec, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
     return out, part, full
@@ -83,11 +83,12 @@ def test_resume_runs_only_the_missing_cases(first_sweep, fmu_dir, scheduler):
     victim = sorted((out / "cases").glob("*.json"))[2]
     victim.unlink()
     again = sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False,
-                  keep_failed=True)
+                  keep_failed=True, report=False)
     assert (again["ran"], again["skipped"]) == (1, 7)
     assert len(_rows(out / "summary.csv")) == 8
     # without --keep-failed the failed case is retried (and fails again, with its reason)
-    retry = sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    retry = sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False,
+                  report=False)  # (the report of the full sweep is test_the_report_has_its_sections's)
     assert (retry["ran"], retry["skipped"], retry["failed_total"]) == (1, 7, 1)
 
 
@@ -97,7 +98,8 @@ def test_resume_under_other_settings_runs_the_cases_again(first_sweep, fmu_dir, 
     out = tmp_path / "copy"
     shutil.copytree(first_sweep[0], out)
     spec = spec_from_dict(SPEC, "<test>")
-    other = sweep(spec, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=2, stop_time=0.3)
+    other = sweep(spec, out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=2, stop_time=0.3,
+                  report=False)
     assert (other["ran"], other["skipped"]) == (2, 0)
     rows = _rows(out / "summary.csv")
     assert len(rows) == 2  # the summary holds this campaign's cases only
@@ -113,7 +115,7 @@ def test_same_seed_same_summary(first_sweep, tmp_path, fmu_dir, scheduler):
     (whose cases ran partly on a fresh cluster)."""
     out, _, _ = first_sweep
     other = tmp_path / "again"
-    sweep(spec_from_dict(SPEC, "<test>"), other, scheduler=scheduler, fmu_dir=fmu_dir, progress=False)
+    sweep(spec_from_dict(SPEC, "<test>"), other, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, report=False)
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]  # noqa: E731
     assert strip(_rows(other / "summary.csv")) == strip(_rows(out / "summary.csv"))
 
