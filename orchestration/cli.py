@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import math
 import os
 import signal
 import sys
@@ -118,19 +119,24 @@ def _run(args) -> int:
         print(f"mwmr run: {signal.Signals(late).name} received while the run's files were written (they are "
               f"complete in {out})", file=sys.stderr)
         return interrupt.exit_code(late)
+    if getattr(args, "case", None):  # a replay: the case's own numbers again (a diverged case too), or where not
+        from orchestration.campaigns.sweep import REPLAY_TOLERANCE, replay_difference, row_metrics
+
+        again = row_metrics(result, metrics) if metrics["followers"] else {}
+        diff, key = replay_difference(args.case_row, again)
+        if not again and "formation_error_final_m" in args.case_row:
+            diff, key = math.inf, "the metrics (the replay has none)"
+        if diff > REPLAY_TOLERANCE or result.status.status != args.case_row.get("status"):
+            what = (f"{key} by {diff:.3g} (relative; more than {REPLAY_TOLERANCE:g})" if diff > REPLAY_TOLERANCE else
+                    f"status {result.status.status}, the row's {args.case_row.get('status')}")
+            print(f"mwmr run: the replay differs from the case's row: {what}: made under other sources or another "
+                  f"engine?", file=sys.stderr)
+            return 1
+        print(f"replay of case {args.case_row['id']}: its metrics equal the case's row (largest relative difference "
+              f"{diff:.3g}), status {result.status.status} as recorded")
     if not result.ok:
         print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
-    if getattr(args, "case", None):  # a replay: the case's own numbers again, or it says where not
-        from orchestration.campaigns.sweep import REPLAY_TOLERANCE, replay_difference, row_metrics
-
-        diff, key = replay_difference(args.case_row, row_metrics(result, metrics))
-        if diff > REPLAY_TOLERANCE:
-            print(f"mwmr run: the replay differs from the case's row: {key} by {diff:.3g} (relative; more than "
-                  f"{REPLAY_TOLERANCE:g}): made under other sources or another engine?", file=sys.stderr)
-            return 1
-        print(f"replay of case {args.case_row['id']}: its metrics equal the case's row (largest relative difference "
-              f"{diff:.3g})")
     return 0
 
 

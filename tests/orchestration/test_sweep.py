@@ -360,6 +360,11 @@ def test_one_case_replays_exactly_and_a_changed_row_is_said(first_sweep, tmp_pat
         assert abs(metrics["table3"]["IAVE"][w] - row[f"IAVE_w{w + 1}"]) <= 1e-12 * max(1.0, abs(row[f"IAVE_w{w + 1}"]))
     assert abs(metrics["formation_error_final_m"] - row["formation_error_final_m"]) <= 1e-12
     assert (tmp_path / "replay" / "figures" / "trajectories.png").is_file()
+    # the case that failed (a negative mass) fails again as it did, before anything runs: exit 2 naming it
+    failed = next(p for p in sorted((out / "cases").glob("*.json")) if json.loads(p.read_text())["status"] == "failed")
+    proc = subprocess.run([*cmd[:4], str(failed), *cmd[5:], "--out", str(tmp_path / "rf")], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and "parameter m" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     case.write_text(json.dumps({**row, "IAVE_w1": row["IAVE_w1"] * (1 + 1e-9)}))
     proc = subprocess.run([*cmd, "--out", str(tmp_path / "r2")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1 and "the replay differs from the case's row: IAVE_w1" in proc.stderr
