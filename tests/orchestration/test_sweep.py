@@ -362,7 +362,7 @@ def test_one_case_replays_exactly_and_a_changed_row_is_said(first_sweep, tmp_pat
     assert (tmp_path / "replay" / "figures" / "trajectories.png").is_file()
     # the case that failed (a negative mass) fails again as it did, before anything runs: exit 2 naming it
     failed = next(p for p in sorted((out / "cases").glob("*.json")) if json.loads(p.read_text())["status"] == "failed")
-    proc = subprocess.run([*cmd[:4], str(failed), *cmd[5:], "--out", str(tmp_path / "rf")], capture_output=True,
+    proc = subprocess.run([*cmd[:5], str(failed), *cmd[6:], "--out", str(tmp_path / "rf")], capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2 and "parameter m" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     case.write_text(json.dumps({**row, "IAVE_w1": row["IAVE_w1"] * (1 + 1e-9)}))
