@@ -161,6 +161,13 @@ class Model:
         value differs from its default, and every one named in ``keep`` (a component's explicit values stay
         explicit).  Groups not in ``params`` keep their defaults."""
         keep = set(keep)
+        classes = {g.key: g.cls for g in self.groups}
+        for key, value in params.items():  # a group of another model, or another dataclass, is no silent no-op
+            if key not in classes:
+                raise KeyError(f"{self.name} has no parameter group {key!r}: one of {', '.join(classes)}")
+            if not isinstance(value, classes[key]):
+                raise TypeError(f"{self.name} parameter group {key!r} takes a {classes[key].__name__}, not "
+                                f"{type(value).__name__}")
         out: dict[str, Any] = {}
         for p in parameter_vars(self.groups):
             group = params.get(p.group)

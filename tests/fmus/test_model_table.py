@@ -113,3 +113,12 @@ def test_a_system_changes_parameters_through_the_dataclasses():
     assert heavier.parameters == {**plant.parameters, "m": pytest.approx(360.0)}
     made = Component.of("p", "MecanumPlant", 0.01, robot=RobotParams(m=360.0), plant=plant.params()["plant"])
     assert made.params() == heavier.params()
+
+
+def test_a_group_of_another_model_or_class_is_refused():
+    from orchestration.systems.system import Component
+
+    with pytest.raises(KeyError, match="MecanumPlant has no parameter group 'mpc'"):
+        Component.of("p", "MecanumPlant", mpc=MPCParams())
+    with pytest.raises(TypeError, match="group 'robot' takes a RobotParams, not MPCParams"):
+        Component.of("p", "MecanumPlant", robot=MPCParams())
