@@ -128,25 +128,25 @@ class MetricsAccumulator:
         if f["mpc"]:
             out["formation_error_final_m"] = a["err_final"]
             out["formation_error_max_m"] = a["err_max"]
-            if a["err_max_after"] > -math.inf:
-                out[AFTER_SETTLING_KEY] = a["err_max_after"]
-            else:
-                out[AFTER_SETTLING_KEY] = math.nan
-                not_available[AFTER_SETTLING_KEY] = (
-                    f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s")
+            self._after_settling(out, not_available, AFTER_SETTLING_KEY, a["err_max_after"], last)
             out["constraint3_desired_max"] = a["c3_desired"]
             out["qp_failed_samples"] = a["qp_failed"]
         out["constraint3_actual_max"] = a["c3_actual"]
-        if a["e1_max_after"] > -math.inf:
-            out[SPEED_ERROR_AFTER_KEY] = a["e1_max_after"]
-        else:
-            out[SPEED_ERROR_AFTER_KEY] = math.nan
-            not_available[SPEED_ERROR_AFTER_KEY] = (
-                f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s")
+        self._after_settling(out, not_available, SPEED_ERROR_AFTER_KEY, a["e1_max_after"], last)
         out["tau_commanded_max_abs"] = a["tau_cmd"]
         out["tau_applied_max_abs"] = a["tau_sat"]
         out["not_available"] = not_available
         return out
+
+    @staticmethod
+    def _after_settling(out: dict, not_available: dict, key: str, worst: float, last: np.ndarray) -> None:
+        """``out[key]`` = the largest value after the settling time, or NaN with its reason when the run has no
+        sample after it (``worst`` is still -inf)."""
+        if worst > -math.inf:
+            out[key] = worst
+        else:
+            out[key] = math.nan
+            not_available[key] = f"needs samples after {SETTLING_TIME:g} s; the run ends at {float(last[0]):g} s"
 
 
 def compute_metrics(result, threshold: float = CONVERGENCE_THRESHOLD) -> dict:
