@@ -300,8 +300,10 @@ def test_a_signal_to_a_sweep_leaves_no_extracted_fmu_and_no_traceback(tmp_path, 
     while time.monotonic() < end and len(list((out / "cases").glob("*.json"))) < 1:
         time.sleep(0.1)
     os.killpg(proc.pid, getattr(signal, signame))
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == code, err[-2000:]
+    stdout, err = proc.communicate(timeout=120)
+    cases = len(list((out / "cases").glob("*.json")))
+    # (seen once on a loaded machine: exit 0, stderr empty; the stdout and the case count say what happened then)
+    assert proc.returncode == code, (stdout[-1000:], err[-2000:], f"{cases} case files")
     assert "Traceback" not in err and f"interrupted by {signame}" in err
     time.sleep(1)
     assert list(tmpdir.iterdir()) == []
