@@ -62,4 +62,8 @@ def test_the_notebook_executes(tmp_path):
                             resources={"metadata": {"path": str(tmp_path)}}).execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert not errors, errors
+    # the notebook's own plot shows inline: importing the API left the kernel's backend alone
+    images = [c for c in nb.cells if c.cell_type == "code" and ".plot(" in c.source
+              and any("image/png" in o.get("data", {}) for o in c.outputs)]
+    assert images, "the pandas plot of the notebook drew no inline image"
     assert (tmp_path / "out" / "example-notebook" / "formation.gif").is_file()

@@ -222,9 +222,6 @@ def _fmt(v, digits: int = 3) -> str:
 
 def write_report(spec, rows: list[dict], out: Path, req: Requirements, source: str) -> tuple[Path, Path]:
     """``out/report.md`` and ``out/report.html`` (and their figures in ``out/figures``) of the case ``rows``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = [apply(dict(r), req) for r in rows]

@@ -5,13 +5,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from orchestration.results.figures import save_png  # noqa: E402
+from orchestration.results.figures import save_png
 
 #: Metrics shown as distributions (summed over the four wheels where per wheel).
 METRICS = (("IAVE", "sum of IAVE over wheels"), ("ISAE", "sum of ISAE over wheels"),

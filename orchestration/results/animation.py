@@ -18,17 +18,15 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+from PIL import Image  # matplotlib's own dependency
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
-from PIL import Image  # noqa: E402 - matplotlib's own dependency
-
-from mwmr_blocks.plant import POSE  # noqa: E402
-from orchestration.systems.chains import followers, formation_offset  # noqa: E402
+from mwmr_blocks.plant import POSE
+from orchestration.systems.chains import followers, formation_offset
 
 #: Frames per second of the GIF.
 FPS = 10
@@ -118,7 +116,10 @@ def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = F
     lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
     centre, half = (lo + hi) / 2, max(hi - lo) / 2
 
-    fig, ax = plt.subplots(figsize=FIGSIZE, dpi=DPI, layout="tight")
+    # a figure on its own Agg canvas, not pyplot's: no window, whatever the user's backend (a notebook's inline one)
+    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="tight")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_aspect("equal")
@@ -180,6 +181,5 @@ def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = F
                 writer.grab_frame()
         os.replace(partial, path)
     finally:
-        plt.close(fig)
         shutil.rmtree(scratch, ignore_errors=True)
     return path

@@ -1,4 +1,6 @@
-"""Figures from recorded runs, as matplotlib Figures (Agg backend: files only, no screen).
+"""Figures from recorded runs, as matplotlib Figures saved to files and closed (the command line draws with the Agg
+backend, ``MPLBACKEND`` set by :func:`orchestration.cli.main`; imported from a script or a notebook, this module
+leaves the backend as the user has it).
 
 - :func:`run_figures`: the figures of one run, for every follower (``mwmr run`` writes them to
   ``DIR/figures/``, ``mwmr plot DIR`` redraws them from the result files);
@@ -10,13 +12,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from orchestration.systems.chains import (  # noqa: E402
+from orchestration.atomic import atomic_file
+from orchestration.systems.chains import (
     CONSTRAINT3,
     followers,
     formation_error,
@@ -324,14 +324,10 @@ def all_figures(runs, f, all_followers=None):
 
 
 def save_png(fig, path: Path, dpi: int = DPI) -> Path:
-    """Save ``fig`` as PNG atomically (a temporary name renamed into place; none left if saving fails) and close it."""
-    tmp = path.with_name(f".{path.stem}.tmp.png")
+    """Save ``fig`` as PNG atomically (:func:`orchestration.atomic.atomic_file`) and close it."""
     try:
-        fig.savefig(tmp, dpi=dpi)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        with atomic_file(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=dpi)
     finally:
         plt.close(fig)
     return path

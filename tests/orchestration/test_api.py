@@ -3,6 +3,7 @@ what the command line writes."""
 
 import inspect
 import json
+import os
 import subprocess
 import sys
 
@@ -111,3 +112,17 @@ def test_the_api_imports_no_pythonfmu_and_no_dask():
     code = "import sys, orchestration.api; print(sorted(m for m in ('pythonfmu', 'dask') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_drawing_from_the_api_keeps_the_users_matplotlib_backend(tmp_path):
+    """A notebook's inline backend (here: svg, chosen before the import) survives importing the API and drawing a
+    run's figures and animation: the library never switches the backend (the command line chooses Agg itself)."""
+    code = ("import matplotlib; matplotlib.use('svg'); from orchestration import api as mwmr; "
+            "r = mwmr.run(mwmr.scenario('paper').with_overrides(stop_time=0.3), engine='direct', progress=False); "
+            f"mwmr.animate(r, {str(tmp_path / 'a.gif')!r}, max_frames=3); mwmr.figures(r, {str(tmp_path / 'f')!r}); "
+            "print(matplotlib.get_backend())")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "svg" and (tmp_path / "a.gif").is_file()
+    assert len(list((tmp_path / "f").iterdir())) == 4
