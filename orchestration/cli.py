@@ -501,9 +501,13 @@ def _raise_terminated(signum, frame):
 
 
 def main(argv: list[str] | None = None) -> int:
-    # the command line draws into files only: the Agg backend, unless the user chose one (the library modules
-    # leave the backend alone, so that a notebook keeps its inline figures)
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    # the command line draws into files only: the Agg backend, unless the user chose one with MPLBACKEND (the
+    # library modules leave the backend alone, so that a notebook keeps its inline figures; the environment is left
+    # alone too, so that what this process starts, a notebook kernel say, chooses its own)
+    if "MPLBACKEND" not in os.environ:
+        import matplotlib
+
+        matplotlib.use("Agg")
     args = make_parser().parse_args(argv)
     from orchestration.interrupt import exit_code, in_main_thread
 

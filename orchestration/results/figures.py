@@ -1,6 +1,6 @@
 """Figures from recorded runs, as matplotlib Figures saved to files and closed (the command line draws with the Agg
-backend, ``MPLBACKEND`` set by :func:`orchestration.cli.main`; imported from a script or a notebook, this module
-leaves the backend as the user has it).
+backend, chosen by :func:`orchestration.cli.main`; imported from a script or a notebook, this module leaves the
+backend as the user has it).
 
 - :func:`run_figures`: the figures of one run, for every follower (``mwmr run`` writes them to
   ``DIR/figures/``, ``mwmr plot DIR`` redraws them from the result files);
