@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.atomic import atomic_write_text
+from orchestration.atomic import atomic_file, atomic_write_text
 
 #: Confidence level of every interval of a report.
 CONFIDENCE = 0.95
@@ -198,8 +198,6 @@ class _Doc:
                 fig.savefig(buf, format="png", dpi=100)
                 plt.close(fig)
                 png = buf.getvalue()
-                from orchestration.atomic import atomic_file
-
                 with atomic_file(figures / name, "wb") as fh:
                     fh.write(png)
                 md += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
@@ -221,10 +219,11 @@ def _fmt(v, digits: int = 3) -> str:
 
 
 def write_report(spec, rows: list[dict], out: Path, req: Requirements, source: str) -> tuple[Path, Path]:
-    """``out/report.md`` and ``out/report.html`` (and their figures in ``out/figures``) of the case ``rows``."""
+    """``out/report.md`` and ``out/report.html`` (and their figures in ``out/figures``) of the case ``rows``, each
+    with its pass/fail under ``req`` already recorded (:func:`apply`: the sweep and :func:`report` do it)."""
     import matplotlib.pyplot as plt
 
-    rows = [apply(dict(r), req) for r in rows]
+    rows = [dict(r) for r in rows]  # (the radius is added below; the caller's rows stay as they are)
     by_ctrl: dict[str, list[dict]] = {}
     for r in rows:
         by_ctrl.setdefault(str(r.get("controller", "eso-asmc")), []).append(r)

@@ -76,10 +76,6 @@ class Quantity:
         cls = next(g.cls for g in model(self.fmu).groups if g.key == self.group)
         return next(f.metadata["choices"] for f in dataclasses.fields(cls) if f.name == self.field)
 
-    def describe(self) -> str:
-        allowed = self.choices()
-        return f"{self.doc}: {', '.join(allowed)}" if allowed else self.doc
-
 
 #: Varied quantities by name.  Scales multiply the true plant parameters of each plant (the controllers keep the
 #: nominal ones: model mismatch); offsets add to the followers' initial state.
@@ -344,14 +340,12 @@ def load_case(path: Path | str):
     path = Path(path)
     try:
         row = json.loads(path.read_text(encoding="utf-8-sig"))
-        data = json.loads((path.parent.parent / "spec.json").read_text())
-    except (OSError, ValueError) as exc:
+        spec = folder_spec(path.parent.parent)
+    except (OSError, ValueError) as exc:  # (SpecError is a ValueError)
         raise SpecError(f"{path}: not a case of a sweep folder (DIR/cases/<id>.json beside DIR/spec.json): {exc}") \
             from None
     if not (isinstance(row, dict) and isinstance(row.get("id"), str) and "sample" in row):
         raise SpecError(f"{path}: no case row of mwmr sweep")
-    known = {f.name for f in dataclasses.fields(SweepSpec)}
-    spec = SweepSpec(**{k: v for k, v in data.items() if k in known})
     case = {k: v for k, v in row.items() if k == "id" or k == "sample" or k in QUANTITIES}
     return spec, row, case_system(spec, case)
 
@@ -602,16 +596,22 @@ def write_outputs(spec: SweepSpec, rows: list[dict], out: Path) -> None:
     write_report(spec, rows, out, spec.rules(), f"{len(rows)} case files in {out / 'cases'}")
 
 
+def folder_spec(out: Path) -> SweepSpec:
+    """The spec a sweep folder was made with, from its ``spec.json`` (what :func:`sweep` writes there: the spec's
+    fields and the case count); SpecError when it cannot be read."""
+    try:
+        data = json.loads((Path(out) / "spec.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise SpecError(f"{out}: not a sweep folder (spec.json cannot be read: {exc})") from None
+    known = {f.name for f in dataclasses.fields(SweepSpec)}
+    return SweepSpec(**{k: v for k, v in data.items() if k in known})
+
+
 def report(out: Path | str) -> dict:
     """Rewrite ``summary.csv``, the figures and the report of the sweep folder ``out`` from its case files and its
     ``spec.json``, running nothing (``mwmr sweep --report DIR``)."""
     out = Path(out)
-    try:
-        data = json.loads((out / "spec.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise SpecError(f"{out}: not a sweep folder (spec.json cannot be read: {exc})") from None
-    known = {f.name for f in dataclasses.fields(SweepSpec)}
-    spec = SweepSpec(**{k: v for k, v in data.items() if k in known})
+    spec = folder_spec(out)
     rows = [apply_requirements(r, spec) for r in finished_rows(out).values()]
     if not rows:
         raise SpecError(f"{out}: no case file in {out / 'cases'}")
