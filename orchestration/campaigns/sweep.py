@@ -575,6 +575,14 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
         try:
             failures, cases_wall = _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir,
                                               progress, work, scratch)
+        except BaseException:
+            # interrupted (a signal unwinds from anywhere, also between a case's file and the summary's rewrite)
+            # or failed: summary.csv is made again from the case files, so that it holds every finished case
+            finished = finished_rows(out)
+            rows = [apply_requirements(finished[c["id"]], spec) for c in cases if c["id"] in finished]
+            if rows:
+                write_summary(out, rows)
+            raise
         finally:  # the cases' extracted FMUs and dask's scratch space, also of workers a signal ended abruptly
             shutil.rmtree(work, ignore_errors=True)
             shutil.rmtree(scratch, ignore_errors=True)

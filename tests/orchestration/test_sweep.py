@@ -308,6 +308,46 @@ def test_a_signal_to_a_sweep_leaves_no_extracted_fmu_and_no_traceback(tmp_path, 
     time.sleep(1)
     assert list(tmpdir.iterdir()) == []
     assert sorted(p.name for p in out.iterdir()) == ["cases", "spec.json", "summary.csv"]
+    # the summary holds every finished case, also one whose file was written just before the signal
+    assert len(_rows(out / "summary.csv")) == len(list((out / "cases").glob("*.json"))) >= 1
+
+
+@pytest.mark.parametrize("where", ["write_summary", "update"])
+def test_an_interruption_between_a_case_file_and_the_summary_loses_no_row(tmp_path, fmu_dir, scheduler, monkeypatch,
+                                                                         where):
+    """A signal unwinds from wherever the client is: just after a case's file was written, before the summary's
+    rewrite (``write_summary``), or after it (the progress bar's ``update``). The sweep's summary is then made
+    again from the case files: it holds each of them (seen in CI: a SIGTERM there left no summary.csv)."""
+    import orchestration.campaigns.sweep as sweep_module
+
+    calls = {"n": 0}
+    if where == "write_summary":
+        real = sweep_module.write_summary
+
+        def interrupted(out, rows):
+            calls["n"] += 1
+            if calls["n"] == 2:  # the second case's rewrite, its file on disk
+                raise KeyboardInterrupt
+            return real(out, rows)
+
+        monkeypatch.setattr(sweep_module, "write_summary", interrupted)
+    else:
+        real = sweep_module.Progress.update
+
+        def interrupted(self, n=1):
+            calls["n"] += 1
+            if calls["n"] == 2:
+                raise KeyboardInterrupt
+            return real(self, n)
+
+        monkeypatch.setattr(sweep_module.Progress, "update", interrupted)
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        sweep(spec_from_dict(SPEC, "<test>"), out, scheduler=scheduler, fmu_dir=fmu_dir, progress=False, limit=4,
+              report=False)
+    files = sorted(p.stem for p in (out / "cases").glob("*.json"))
+    assert len(files) == 2
+    assert sorted(r["id"] for r in _rows(out / "summary.csv")) == files
 
 
 def test_the_report_has_its_sections_and_the_html_holds_its_figures(first_sweep):
