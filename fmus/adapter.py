@@ -33,8 +33,9 @@ from mwmr_blocks.block import Block, state_from_json, state_to_json
 from .models import Model, interface
 from .variables import INTEGER_SIGNALS, check_name, check_unit
 
-#: Version of the saved FMU state layout.
-STATE_VERSION = 1
+#: Version of the saved FMU state layout (2: the leader's, plant's and wheel controller's block state is a flat list of
+#: floats, see mwmr_blocks.block; version 1 held a dict of arrays).
+STATE_VERSION = 2
 
 
 class InitialisationError(ValueError):

@@ -11,8 +11,10 @@ A block is a discrete-time system with explicit state::
 calls the block's ``update``; ``step`` is its by-name form (dicts of flat scalar names ``x``, ``w1``,
 ``tau3`` ...).  ``values`` are the outputs at ``t + dt`` in the order of ``block.outputs``; ``note`` is None or
 a diagnostic for the host (why a QP failed, say), which comes back from the step, never from an attribute.
-``state`` is a dict of numpy arrays holding *all* memory of the block, so that saving and restoring it
-reproduces a run bit for bit.  No block keeps mutable memory outside its state (solver objects are caches
+``state`` holds *all* memory of the block, so that saving and restoring it reproduces a run bit for bit: a
+flat tuple of floats for the blocks with a fixed layout (leader, plant, wheel controller: ``state_layout``
+names its parts, :meth:`Block.state_dict` shows it by name), a dict of numpy arrays for the MPC (its warm start
+has a variable length).  No block keeps mutable memory outside its state (solver objects are caches
 whose answer depends only on their arguments).  No output depends on the inputs of the same instant
 (samplers hold what they computed from the inputs at ``t``), so coupled blocks never form an algebraic loop.
 
@@ -27,7 +29,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-State = dict[str, np.ndarray]
+#: A block's state: a flat tuple of floats (a fixed layout, ``Block.state_layout``) or a dict of numpy arrays.
+State = "tuple[float, ...] | dict[str, np.ndarray]"
 #: What ``update`` returns: the new state, the outputs in block order, a note for the host (or None).
 StepOut = tuple[State, Sequence[float], "str | None"]
 
@@ -52,13 +55,22 @@ def check_finite(inputs: Mapping[str, float], keys: Sequence[str]) -> None:
             raise ValueError(f"input {k} = {v!r} is invalid: must be a finite number")
 
 
-def state_to_json(state: State) -> dict:
-    """JSON-safe copy of a state (floats round-trip exactly through ``repr``)."""
+def state_to_json(state: State) -> "dict | list":
+    """JSON-safe copy of a state (floats round-trip exactly through ``repr``): a list for a flat state, a dict of
+    lists for a dict of arrays."""
+    if isinstance(state, tuple):
+        return [float(v) for v in state]
     return {k: np.asarray(v).tolist() for k, v in state.items()}
 
 
-def state_from_json(data: Mapping) -> State:
-    return {k: np.array(v, dtype=float) for k, v in data.items()}
+def state_from_json(data: "Mapping | Sequence") -> State:
+    """The state :func:`state_to_json` made (a list: a flat state; a dict: a dict of arrays)."""
+    if isinstance(data, Mapping):
+        return {k: np.array(v, dtype=float) for k, v in data.items()}
+    values = tuple(float(v) for v in data)
+    if not all(map(math.isfinite, values)):
+        raise ValueError("a state holds a value that is not finite")
+    return values
 
 
 class Block:
@@ -69,6 +81,11 @@ class Block:
     inputs: tuple[str, ...] = ()
     #: names of the outputs, in a stable order
     outputs: tuple[str, ...] = ()
+    #: the parts of a flat state, ``(name, length)`` in order (empty: the state is a dict of arrays)
+    state_layout: tuple[tuple[str, int], ...] = ()
+    #: the step size last accepted by :meth:`check_step` (a cache: the rule depends on the step and the
+    #: parameters only)
+    _checked_dt: float | None = None
 
     def initial_state(self) -> State:  # pragma: no cover - interface
         raise NotImplementedError
@@ -83,6 +100,16 @@ class Block:
     def step_values(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         """The one entry point: check ``u`` (finite numbers, one per input) and ``dt``, then :meth:`update`."""
         try:
+            ok = len(u) == len(self.inputs) and all(map(math.isfinite, u)) and dt == self._checked_dt
+        except TypeError:
+            ok = False
+        if not ok:
+            self._check_call(u, dt)
+        return self.update(t, state, u, dt)
+
+    def _check_call(self, u: Sequence[float], dt: float) -> None:
+        """Raise the ValueError that names what is wrong with ``u`` or ``dt``; else accept ``dt`` (cached)."""
+        try:
             ok = len(u) == len(self.inputs) and all(map(math.isfinite, u))
         except TypeError:
             ok = False
@@ -93,7 +120,29 @@ class Block:
         if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"step size dt = {dt!r} is invalid: must be a positive finite number")
         self.check_step(dt)
-        return self.update(t, state, u, dt)
+        self._checked_dt = dt
+
+    def state_dict(self, state: State) -> dict[str, np.ndarray]:
+        """A flat state by name (``state_layout``), as numpy arrays; a dict state as it is."""
+        if not isinstance(state, tuple):
+            return dict(state)
+        out, i = {}, 0
+        for name, n in self.state_layout:
+            out[name] = np.array(state[i:i + n])
+            i += n
+        return out
+
+    def state_from_dict(self, parts: Mapping[str, Sequence[float]]) -> State:
+        """The flat state of the parts by name (every part of ``state_layout``, of its length)."""
+        if not self.state_layout:
+            return {k: np.array(v, dtype=float) for k, v in parts.items()}
+        values: list[float] = []
+        for name, n in self.state_layout:
+            v = np.ravel(np.asarray(parts[name], dtype=float)).tolist()
+            if len(v) != n:
+                raise ValueError(f"state part {name} has {len(v)} values, expected {n}")
+            values.extend(v)
+        return tuple(values)
 
     def check_step(self, dt: float) -> None:
         """The block's own rule on its communication step ``dt`` (a ValueError that says why); none here.

@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .block import Sampler, State, StepOut, names
+from .block import Block, State, StepOut, names
 from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows, saturate
 from .params import ControllerParams, ESOParams, RobotParams
 from .plant import WHEELS
@@ -77,24 +77,27 @@ class ESO:
 class ControlLaw:
     """A law gives ``command`` (acceleration command, sliding variable, disturbance estimate, per wheel, and
     what its update needs of them, ``aux``) and ``advance`` (its own states' forward-Euler update over ``dt``).
-    ``e2 = int e1`` is kept by the block for every law.  Law states are lists of floats here and numpy arrays
-    in the block's state."""
+    ``e2 = int e1`` is kept by the block for every law.  A law's state is a flat tuple of floats, its parts
+    named by ``state_layout`` (the block's state holds it after ``e2``)."""
+
+    #: the law's state parts, ``(name, length)`` in order
+    state_layout: tuple[tuple[str, int], ...] = ()
 
     def __init__(self, params: ControllerParams):
         self.params = params
 
-    def initial_state(self) -> State:
-        return {}
+    def initial_state(self) -> tuple[float, ...]:
+        return ()
 
-    def command(self, state: dict, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec, object]:
+    def command(self, state: tuple, e1: Vec, e2: Vec, w_d_dot: Vec) -> tuple[Vec, Vec, Vec, object]:
         raise NotImplementedError  # pragma: no cover - interface
 
     def prepare(self, tau: Vec) -> object:
         """What ``advance`` needs of the held torque, computed once per call (the ESO's drive)."""
         return None
 
-    def advance(self, state: dict, aux: object, s: Vec, w: Vec, held: object, dt: float) -> dict:
-        return {}
+    def advance(self, state: tuple, aux: object, s: Vec, w: Vec, held: object, dt: float) -> tuple[float, ...]:
+        return state
 
 
 class ESOASMC(ControlLaw):
@@ -104,25 +107,23 @@ class ESOASMC(ControlLaw):
     ``k2_i_dot = Upsilon_i |s_delta_i|``, ``k3_i_dot = zeta_i s_delta_i^2`` (40);
     ``a = K1 e1 + w_d_dot + K2 sat(s) + K3 s_delta - f_hat`` (42, without the proof-only ``dtau``)."""
 
+    state_layout = (("w_hat", N_WHEELS), ("f_hat", N_WHEELS), ("k2", N_WHEELS), ("k3", N_WHEELS))
+
     def __init__(self, params: ControllerParams):
         super().__init__(params)
         self.eso = ESO(params.eso, params.robot)
 
-    def initial_state(self) -> State:
+    def initial_state(self):
         g = self.params.asmc
-        return {
-            "w_hat": np.asarray(self.params.w_hat0, dtype=float),
-            "f_hat": np.zeros(N_WHEELS),
-            "k2": np.full(N_WHEELS, g.k2_0),
-            "k3": np.full(N_WHEELS, g.k3_0),
-        }
+        return (*map(float, self.params.w_hat0), *[0.0] * N_WHEELS, *[float(g.k2_0)] * N_WHEELS,
+                *[float(g.k3_0)] * N_WHEELS)
 
     def command(self, state, e1, e2, w_d_dot):
         K1, chi = self.params.asmc.K1, self.params.asmc.chi
         s = [a + K1 * b for a, b in zip(e1, e2)]  # (38)
-        f_hat = state["f_hat"]
+        f_hat = state[4:8]
         a, s_delta = [], []
-        for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state["k2"], state["k3"], f_hat):
+        for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state[8:12], state[12:16], f_hat):
             sat_s = min(max(si / chi, -1.0), 1.0)  # sat(s_i / chi) (39)
             sd = si - chi * sat_s  # s_delta
             a.append(K1 * e + wdd + k2 * sat_s + k3 * sd - fh)  # (42)
@@ -134,13 +135,12 @@ class ESOASMC(ControlLaw):
 
     def advance(self, state, s_delta, s, w, held, dt):
         g = self.params.asmc
-        w_hat_dot, f_hat_dot = self.eso.derivative(state["w_hat"], state["f_hat"], w, held)
-        return {
-            "w_hat": [x + dt * d for x, d in zip(state["w_hat"], w_hat_dot)],
-            "f_hat": [x + dt * d for x, d in zip(state["f_hat"], f_hat_dot)],
-            "k2": [k + dt * g.upsilon * abs(sd) for k, sd in zip(state["k2"], s_delta)],  # (40)
-            "k3": [k + dt * g.zeta * sd**2 for k, sd in zip(state["k3"], s_delta)],
-        }
+        w_hat, f_hat = state[0:4], state[4:8]
+        w_hat_dot, f_hat_dot = self.eso.derivative(w_hat, f_hat, w, held)
+        rate2, rate3 = dt * g.upsilon, dt * g.zeta
+        return (*[x + dt * d for x, d in zip(w_hat, w_hat_dot)], *[x + dt * d for x, d in zip(f_hat, f_hat_dot)],
+                *[k + rate2 * abs(sd) for k, sd in zip(state[8:12], s_delta)],  # (40)
+                *[k + rate3 * sd**2 for k, sd in zip(state[12:16], s_delta)])
 
 
 class SMC(ControlLaw):
@@ -159,8 +159,10 @@ class RATSMC(ControlLaw):
     ``a = K2 |s|^nu sgn(s) + K3 s + w_d_dot + c1 sig^s1(e1) + c2 sig^s2(e1) - f_hat``,
     ``f_hat_dot = varsigma1 s``."""
 
-    def initial_state(self) -> State:
-        return {"sigma_int": np.zeros(N_WHEELS), "f_hat": np.zeros(N_WHEELS)}
+    state_layout = (("sigma_int", N_WHEELS), ("f_hat", N_WHEELS))
+
+    def initial_state(self):
+        return (0.0,) * (2 * N_WHEELS)
 
     def _terminal(self, e1: Vec) -> Vec:
         g = self.params.ratsmc
@@ -169,18 +171,16 @@ class RATSMC(ControlLaw):
     def command(self, state, e1, e2, w_d_dot):
         g = self.params.ratsmc
         terminal = self._terminal(e1)
-        s = [e + i for e, i in zip(e1, state["sigma_int"])]
-        f_hat = state["f_hat"]
+        s = [e + i for e, i in zip(e1, state[0:4])]
+        f_hat = state[4:8]
         a = [g.K2 * sig(si, g.nu) + g.K3 * si + wdd + term - fh
              for si, wdd, term, fh in zip(s, w_d_dot, terminal, f_hat)]
         return a, s, f_hat, terminal
 
     def advance(self, state, terminal, s, w, held, dt):
         g = self.params.ratsmc
-        return {
-            "sigma_int": [i + dt * term for i, term in zip(state["sigma_int"], terminal)],
-            "f_hat": [f + dt * g.varsigma1 * si for f, si in zip(state["f_hat"], s)],
-        }
+        return (*[i + dt * term for i, term in zip(state[0:4], terminal)],
+                *[f + dt * g.varsigma1 * si for f, si in zip(state[4:8], s)])
 
 
 LAWS = {"eso-asmc": ESOASMC, "smc": SMC, "ratsmc": RATSMC}
@@ -193,10 +193,11 @@ SUBSTEP_RTOL = 1e-9
 MAX_SUBSTEPS = 10_000
 
 
-class WheelController(Sampler):
+class WheelController(Block):
     """The dynamics controller of one robot: inputs ``w_d1..4``, ``w_d_dot1..4``, ``w1..4``; outputs the
     commanded torque ``tau1..4`` (unsaturated; the plant saturates), ``f_hat1..4``, ``s1..4``,
-    ``e1_1..4 = w_d - w`` and ``e2_1..4 = int e1`` (37), all computed at the call time and held."""
+    ``e1_1..4 = w_d - w`` and ``e2_1..4 = int e1`` (37), all computed at the call time and held over the step
+    (zero before the first call).  State: ``e2``, then the law's (:attr:`ControlLaw.state_layout`)."""
 
     inputs = W_D + W_D_DOT + WHEELS
     outputs = TAU + F_HAT + S + E1 + E2
@@ -204,6 +205,7 @@ class WheelController(Sampler):
     def __init__(self, params: ControllerParams | None = None):
         self.params = params or ControllerParams()
         self.law: ControlLaw = LAWS[self.params.controller](self.params)
+        self.state_layout = (("e2", N_WHEELS), *self.law.state_layout)
         self.M = mass_matrix(self.params.robot)
         self.H = friction_matrix(self.params.robot)
         self._M = rows(self.M)
@@ -214,31 +216,29 @@ class WheelController(Sampler):
 
     def check_step(self, dt: float) -> None:
         """At most :data:`MAX_SUBSTEPS` observer sub-steps of at most ``max_substep`` (bounded time per call)."""
-        super().check_step(dt)
         n = self._substeps(dt)
         if n > MAX_SUBSTEPS:
             raise ValueError(f"step {dt!r} s needs {n} observer sub-steps of at most max_substep = "
                              f"{self.params.max_substep!r} s; at most {MAX_SUBSTEPS} per step: take a shorter step")
 
-    def initial_sampler_state(self) -> State:
-        state = {"e2": np.zeros(N_WHEELS)}
-        state.update(self.law.initial_state())
-        return state
+    def initial_state(self) -> State:
+        return (0.0,) * N_WHEELS + self.law.initial_state()
 
-    def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
+    def initial_outputs(self, state: State, t: float = 0.0) -> dict:
+        return dict.fromkeys(self.outputs, 0.0)
+
+    def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         w_d, w_d_dot, w = u[0:4], u[4:8], u[8:12]
         e1 = [a - b for a, b in zip(w_d, w)]  # (37)
-        law_state = {k: v.tolist() for k, v in state.items() if k != "held"}
-        e2 = law_state["e2"]
+        e2, law_state = state[0:4], state[4:]
         a, s, f_hat, aux = self.law.command(law_state, e1, e2, w_d_dot)
-        tau = [ma + self._lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
+        lam = self._lam
+        tau = [ma + lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
         values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
-        n = self._substeps(dt)
+        n = self._substeps(dt) if dt > self.params.max_substep else 1
         h = dt / n
         held = self.law.prepare(tau)
         for _ in range(n):
-            law_state.update(self.law.advance(law_state, aux, s, w, held, h))
-        new = {k: np.array(v) for k, v in law_state.items()}
-        new["e2"] = np.array([b + dt * a for a, b in zip(e1, e2)])
-        return new, values, None
+            law_state = self.law.advance(law_state, aux, s, w, held, h)
+        return (*[b + dt * a for a, b in zip(e1, e2)], *law_state), values, None

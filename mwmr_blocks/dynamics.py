@@ -72,17 +72,33 @@ class Disturbance:
 
     def __init__(self, params: DisturbanceParams):
         self.params = params
-        self._terms = tuple(zip(*(tuple(map(float, v)) for v in (params.amplitudes, params.phases, params.offsets))))
+        #: ``f_dis(t)`` as a function of t alone, made for the profile once (its constants bound)
+        self.at: Callable[[float], tuple[float, float, float, float]] = getattr(self, f"_{params.kind}")()
 
-    def __call__(self, t: float) -> list[float]:
+    def __call__(self, t: float) -> tuple[float, float, float, float]:
+        return self.at(t)
+
+    def _paper(self):
+        amp, omega, sin, cos = self.params.amplitude, self.params.omega, math.sin, math.cos
+
+        def at(t):
+            s, c = amp * sin(omega * t), amp * cos(omega * t)
+            return -s, s, -c, c
+        return at
+
+    def _none(self):
+        zero = (0.0,) * N_WHEELS
+        return lambda t: zero
+
+    def _sinusoid(self):
         p = self.params
-        if p.kind == "paper":
-            s, c = p.amplitude * math.sin(p.omega * t), p.amplitude * math.cos(p.omega * t)
-            return [-s, s, -c, c]
-        if p.kind == "none":
-            return [0.0] * N_WHEELS
-        wt = p.omega * t
-        return [a * math.sin(wt + phi) + c for a, phi, c in self._terms]
+        omega, sin = p.omega, math.sin
+        terms = tuple(zip(*(tuple(map(float, v)) for v in (p.amplitudes, p.phases, p.offsets))))
+
+        def at(t):
+            wt = omega * t
+            return tuple([a * sin(wt + phi) + c for a, phi, c in terms])
+        return at
 
 
 Rhs = Callable[[float, list], list]

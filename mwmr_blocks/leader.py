@@ -8,8 +8,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .block import Block, State, StepOut
-from .dynamics import integrate, matvec3, rows
-from .kinematics import jacobian, jacobian_pinv, world_velocity
+from .dynamics import matvec3, rows
+from .kinematics import jacobian, jacobian_pinv
 from .params import LeaderParams, RobotParams
 from .plant import BODY_VELOCITY, POSE, WHEELS
 
@@ -27,6 +27,7 @@ class Leader(Block):
 
     inputs = ()
     outputs = POSE + BODY_VELOCITY + WHEELS
+    state_layout = (("pose", 3),)
 
     def __init__(self, params: LeaderParams | None = None, robot: RobotParams | None = None,
                  profile: BodyProfile | None = None):
@@ -45,6 +46,10 @@ class Leader(Block):
         self._v_mean, self._v_amp = (self.J @ w_mean).tolist(), (self.J @ w_amp).tolist()
         self._v_terms = tuple(zip(*(tuple(map(float, v)) for v in (p.v0, p.v_amp, p.v_phase))))
 
+        self.body_velocity: Callable[[float], Sequence[float]] = self._velocity_function()
+        self._step = self._pose_step()
+        self._outputs = self._outputs_function()
+
     def wheel_speeds(self, t: float) -> list[float]:
         """Eq. (47) (``paper``), else ``J+ v(t)`` (2)."""
         if self._paper:
@@ -52,27 +57,93 @@ class Leader(Block):
             return [m + c * a for m, a in zip(self._w_mean, self._w_amp)]
         return matvec3(self._J_pinv, self.body_velocity(t))
 
-    def body_velocity(self, t: float) -> list[float]:
-        """``v(t)``: ``J w(t)`` of (47) and (1), the profile callable, or the body-velocity formula."""
+    def _velocity_function(self) -> Callable[[float], Sequence[float]]:
+        """``body_velocity(t)``: ``v(t)``, ``J w(t)`` of (47) and (1), the profile callable, or the body-velocity
+        formula, with its constants bound once."""
         p = self.params
+        cos = math.cos
         if self._paper:
-            c = math.cos(p.omega_ref * t)
-            return [m + c * a for m, a in zip(self._v_mean, self._v_amp)]
+            (m1, m2, m3), (a1, a2, a3), omega = self._v_mean, self._v_amp, p.omega_ref
+
+            def paper(t):
+                c = cos(omega * t)
+                return m1 + c * a1, m2 + c * a2, m3 + c * a3
+            return paper
         if self.profile is not None:
-            return [float(x) for x in self.profile(t)]
-        return [v0 + a * math.cos(p.v_omega * t + phi) for v0, a, phi in self._v_terms]
+            profile = self.profile
+            return lambda t: [float(x) for x in profile(t)]
+        terms, omega = self._v_terms, p.v_omega
+        return lambda t: [v0 + a * cos(omega * t + phi) for v0, a, phi in terms]
 
     def initial_state(self) -> State:
         p = self.params
-        return {"pose": np.array([p.x0, p.y0, p.theta0], dtype=float)}
+        return (float(p.x0), float(p.y0), float(p.theta0))  # the pose
 
-    def _outputs(self, t: float, pose: Sequence[float]) -> list[float]:
-        return [*pose, *self.body_velocity(t), *self.wheel_speeds(t)]
+    def _outputs_function(self) -> Callable[[float, Sequence[float]], list[float]]:
+        """``outputs(t, pose)``: the pose, ``v(t)`` and ``w(t)`` (for (47): both from one cosine)."""
+        if not self._paper:
+            return lambda t, pose: [*pose, *self.body_velocity(t), *self.wheel_speeds(t)]
+        (m1, m2, m3), (a1, a2, a3) = self._v_mean, self._v_amp
+        (n1, n2, n3, n4), (b1, b2, b3, b4) = self._w_mean, self._w_amp
+        omega, cos = self.params.omega_ref, math.cos
+
+        def paper(t, pose):
+            c = cos(omega * t)
+            return [*pose, m1 + c * a1, m2 + c * a2, m3 + c * a3, n1 + c * b1, n2 + c * b2, n3 + c * b3, n4 + c * b4]
+        return paper
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
-        return dict(zip(self.outputs, self._outputs(t, state["pose"].tolist())))
+        return dict(zip(self.outputs, self._outputs(t, state)))
+
+    def _pose_step(self) -> Callable[[float, Sequence[float], float], tuple[float, float, float]]:
+        """``step(t, pose, dt)``: the pose integrated over ``[t, t + dt]`` by (4), ``Rot(theta) v(t)``, with the
+        method in its sub-steps.  The rate depends on t and theta only, so RK4's stages carry theta alone (the
+        same operations as :func:`mwmr_blocks.dynamics.rk4_step` on the whole pose, whose x and y stages no
+        rate reads)."""
+        velocity, cos, sin = self.body_velocity, math.cos, math.sin
+        n = self.params.substeps
+
+        if self._paper:  # v(t) of (47) and (1) in the rate itself (one call less per stage)
+            (m1, m2, m3), (a1, a2, a3), omega = self._v_mean, self._v_amp, self.params.omega_ref
+
+            def rate(t, th):
+                k = cos(omega * t)
+                vx, vy = m1 + k * a1, m2 + k * a2
+                c, s = cos(th), sin(th)
+                return c * vx - s * vy, s * vx + c * vy, m3 + k * a3
+        else:
+            def rate(t, th):
+                vx, vy, wz = velocity(t)
+                c, s = cos(th), sin(th)
+                return c * vx - s * vy, s * vx + c * vy, wz
+
+        def rk4(t, pose, h):
+            x, y, th = pose
+            hh = 0.5 * h
+            a = rate(t, th)
+            b = rate(t + hh, th + hh * a[2])
+            c = rate(t + hh, th + hh * b[2])
+            d = rate(t + h, th + h * c[2])
+            h6 = h / 6.0
+            return (x + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]), y + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+                    th + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]))
+
+        def euler(t, pose, h):
+            x, y, th = pose
+            dx, dy, dth = rate(t, th)
+            return x + h * dx, y + h * dy, th + h * dth
+
+        one = {"rk4": rk4, "euler": euler}[self.params.method]
+        if n == 1:
+            return one
+
+        def substeps(t, pose, dt):  # sub-step times t + i h, computed (as dynamics.integrate)
+            h = dt / n
+            for i in range(n):
+                pose = one(t + i * h, pose, h)
+            return pose
+        return substeps
 
     def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
-        pose = integrate(lambda s, x: world_velocity(x[2], self.body_velocity(s)), t, state["pose"].tolist(), dt,
-                         self.params.method, self.params.substeps)  # Eq. (4)
-        return {"pose": np.array(pose)}, self._outputs(t + dt, pose), None
+        pose = self._step(t, state, dt)  # Eq. (4)
+        return pose, self._outputs(t + dt, pose), None

@@ -124,6 +124,72 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
     return out
 
 
+#: Steps each block is replayed in the kernel benchmark (20 s of the paper scenario at h = 0.01 s), and the timed
+#: repeats of the replay (medians are reported).
+KERNEL_STEPS = 2000
+QUICK_KERNEL_STEPS = 200
+KERNEL_REPEATS = 7
+
+
+def kernel_replay(steps: int = KERNEL_STEPS) -> dict:
+    """Each flat-state block of the paper scenario (leader, plant, ESO-ASMC controller) with the inputs it saw in a
+    direct run (the recorded columns at each step's start), its reference kernel
+    (:mod:`orchestration.campaigns.kernels`), and the step size: name -> (block, kernel, inputs, h)."""
+    from fmus.models import model
+    from orchestration.campaigns.kernels import eso_asmc_kernel, leader_kernel, plant_kernel
+    from orchestration.loop.master import run
+    from orchestration.systems.scenarios import paper
+
+    system = paper()
+    h = system.step
+    system = system.with_overrides(stop_time=system.start_time + steps * h)
+    r = run(system, engine="direct", progress=False)
+    col = lambda name: np.asarray(r[name], dtype=float)[:steps].tolist()  # noqa: E731
+    blocks = {c.fmu: model(c.fmu).block_from_values(dict(c.parameters)) for c in system.components}
+    tau = list(zip(*(col(f"ctrl1.tau{i}") for i in range(1, 5))))
+    ctrl_in = list(zip(*(col(f"mpc1.w_d{i}") for i in range(1, 5)), *(col(f"mpc1.w_d_dot{i}") for i in range(1, 5)),
+                       *(col(f"plant1.w{i}") for i in range(1, 5))))
+    return {"leader": (blocks["MecanumLeader"], leader_kernel, [()] * steps, h),
+            "plant": (blocks["MecanumPlant"], plant_kernel, [list(u) for u in tau], h),
+            "controller": (blocks["WheelController"], eso_asmc_kernel, [list(u) for u in ctrl_in], h)}
+
+
+def bench_kernels(steps: int = KERNEL_STEPS, repeats: int = KERNEL_REPEATS) -> dict:
+    """Each block's ``step_values`` against its reference kernel on the same replayed inputs, alternating
+    (median microseconds per step over ``repeats`` replays each, after one untimed replay of each), and whether
+    the two agree bit for bit on every output of every step."""
+    out = {}
+    for name, (block, make_kernel, inputs, h) in kernel_replay(steps).items():
+        state0, kernel = make_kernel(block)
+        times = [t * h for t in range(len(inputs))]
+
+        def replay_block():
+            state, outs = block.initial_state(), []
+            for t, u in zip(times, inputs):
+                state, values, _ = block.step_values(t, state, u, h)
+                outs.append(values)
+            return outs
+
+        def replay_kernel():
+            state, outs = state0, []
+            for t, u in zip(times, inputs):
+                state, values = kernel(t, state, u, h)
+                outs.append(values)
+            return outs
+
+        identical = [list(a) for a in replay_block()] == [list(b) for b in replay_kernel()]  # (also the warm-up)
+        t_block, t_kernel = [], []
+        for _ in range(repeats):
+            for f, acc in ((replay_block, t_block), (replay_kernel, t_kernel)):
+                t0 = time.perf_counter()
+                f()
+                acc.append((time.perf_counter() - t0) / len(inputs) * 1e6)
+        b, k = float(np.median(t_block)), float(np.median(t_kernel))
+        out[name] = {"step_values_us": b, "kernel_us": k, "ratio": b / k, "bit_identical": identical,
+                     "steps": len(inputs)}
+    return out
+
+
 #: Simulated seconds of the untimed warm-up run of each engine before the paper scenario is timed (ten MPC samples).
 WARMUP_S = 1.0
 

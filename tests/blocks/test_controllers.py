@@ -86,10 +86,11 @@ def test_controller_sub_steps_the_observer_no_longer_than_max_substep():
     state = ctrl.initial_state()
     for k in range(500):  # 80 s
         state, out = ctrl.step(0.16 * k, state, inputs, 0.16)
-    assert np.all(np.isfinite(state["w_hat"])) and np.abs(state["w_hat"]).max() < 10.0
+    w_hat = ctrl.state_dict(state)["w_hat"]
+    assert np.all(np.isfinite(w_hat)) and np.abs(w_hat).max() < 10.0
     # (a step equal to max_substep is one sub-step: tests/test_golden.py holds the paper scenario's numbers)
     coarse = WheelController(ControllerParams(max_substep=1.0))
     sc = coarse.initial_state()
     for k in range(500):
         sc, _ = coarse.step(0.16 * k, sc, inputs, 0.16)
-    assert not np.all(np.abs(sc["w_hat"]) < 10.0)  # without sub-steps it diverges
+    assert not np.all(np.abs(coarse.state_dict(sc)["w_hat"]) < 10.0)  # without sub-steps it diverges

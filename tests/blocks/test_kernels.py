@@ -35,9 +35,9 @@ def test_plant_step_equals_oracle(method, substeps, kind):
         z = rng.normal(size=7)
         tau = rng.normal(scale=40.0, size=4)  # some beyond tau_max: (30) is exercised
         t, dt = rng.uniform(0, 80), rng.uniform(0.001, 0.2)
-        new, out, _ = plant.step_values(t, {"z": z, "tau_sat": np.zeros(4)}, tau.tolist(), dt)
+        new, out, _ = plant.step_values(t, plant.state_from_dict({"z": z, "tau_sat": np.zeros(4)}), tau.tolist(), dt)
         z_ref, tau_sat = oracle.plant_step(ROBOT, params, dist, t, z, tau, dt)
-        np.testing.assert_allclose(new["z"], z_ref, rtol=RTOL, atol=RTOL)
+        np.testing.assert_allclose(plant.state_dict(new)["z"], z_ref, rtol=RTOL, atol=RTOL)
         np.testing.assert_allclose(out[14:], tau_sat, rtol=RTOL)
         np.testing.assert_allclose(out[10:14], oracle.disturbance(dist, t + dt), rtol=RTOL, atol=RTOL)
 
@@ -51,9 +51,9 @@ def test_leader_step_equals_oracle(kind, method, substeps):
     for seed in RNG_SEEDS:
         rng = np.random.default_rng(seed)
         pose, t, dt = rng.normal(size=3), rng.uniform(0, 80), rng.uniform(0.001, 0.2)
-        new, out, _ = leader.step_values(t, {"pose": pose}, [], dt)
+        new, out, _ = leader.step_values(t, leader.state_from_dict({"pose": pose}), [], dt)
         pose_ref, v_ref, w_ref = oracle.leader_step(p, ROBOT, t, pose, dt)
-        np.testing.assert_allclose(new["pose"], pose_ref, rtol=RTOL, atol=RTOL)
+        np.testing.assert_allclose(leader.state_dict(new)["pose"], pose_ref, rtol=RTOL, atol=RTOL)
         np.testing.assert_allclose(out[3:6], v_ref, rtol=RTOL, atol=RTOL)
         np.testing.assert_allclose(out[6:], w_ref, rtol=RTOL, atol=RTOL)
 
@@ -65,13 +65,14 @@ def test_controller_step_equals_oracle(controller, dt):
     ctrl = WheelController(params)
     for seed in RNG_SEEDS:
         rng = np.random.default_rng(seed)
-        state = {k: (rng.normal(size=v.shape) if k != "held" else v) for k, v in ctrl.initial_state().items()}
+        state = {k: rng.normal(size=v.shape) for k, v in ctrl.state_dict(ctrl.initial_state()).items()}
         if "k2" in state:
             state["k2"], state["k3"] = np.abs(state["k2"]), np.abs(state["k3"])
         w_d, w_d_dot, w = rng.normal(size=4), rng.normal(size=4), rng.normal(size=4)
-        new, out, _ = ctrl.step_values(rng.uniform(0, 80), state, [*w_d, *w_d_dot, *w], dt)
-        ref_state, ref_out = oracle.controller_step(params, {k: v for k, v in state.items() if k != "held"},
-                                                    w_d, w_d_dot, w, dt)
+        new, out, _ = ctrl.step_values(rng.uniform(0, 80), ctrl.state_from_dict(state), [*w_d, *w_d_dot, *w], dt)
+        ref_state, ref_out = oracle.controller_step(params, state, w_d, w_d_dot, w, dt)
         np.testing.assert_allclose(out, ref_out, rtol=RTOL, atol=RTOL)
+        new = ctrl.state_dict(new)
+        assert new.keys() == ref_state.keys()
         for k, v in ref_state.items():
             np.testing.assert_allclose(new[k], v, rtol=RTOL, atol=RTOL, err_msg=k)

@@ -60,13 +60,33 @@ def test_restore_reruns_bit_identical(name, make, dt):
     assert first == second
 
 
-def test_step_does_not_mutate_its_input_state():
-    block = WheelController()
-    s0 = block.initial_state()
-    snapshot = {k: v.copy() for k, v in s0.items()}
-    block.step(0.0, s0, {n: 0.1 for n in block.inputs}, 0.01)
-    for k in snapshot:
-        np.testing.assert_array_equal(s0[k], snapshot[k])
+@pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])
+def test_step_does_not_mutate_its_input_state(name, make, dt):
+    import copy
+
+    block = make()
+    rng = np.random.default_rng(3)
+    s0, _ = _run(block, block.initial_state(), [_random_inputs(block, rng, k) for k in range(3)], 0.0, dt)
+    snapshot = copy.deepcopy(s0)
+    block.step(3 * dt, s0, _random_inputs(block, rng, 3), dt)
+    assert json.dumps(state_to_json(s0)) == json.dumps(state_to_json(snapshot))
+
+
+@pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])
+def test_a_flat_state_is_named_by_its_layout(name, make, dt):
+    """A flat state converts to its parts by name and back unchanged; a part of the wrong length is refused."""
+    block = make()
+    rng = np.random.default_rng(5)
+    state, _ = _run(block, block.initial_state(), [_random_inputs(block, rng, k) for k in range(3)], 0.0, dt)
+    if not isinstance(state, tuple):
+        assert not block.state_layout  # the MPC: a dict of arrays (its warm start has a variable length)
+        return
+    parts = block.state_dict(state)
+    assert [(k, len(v)) for k, v in parts.items()] == list(block.state_layout)
+    assert block.state_from_dict(parts) == state
+    first = block.state_layout[0][0]
+    with pytest.raises(ValueError, match=f"state part {first} has"):
+        block.state_from_dict({**parts, first: [0.0]})
 
 
 @pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])

@@ -27,3 +27,30 @@ def test_bench_quick_writes_the_documented_keys(tmp_path, fmu_paths):
     for n in ("1", "8"):  # --quick: n = 1 and 8 (the full run: 1, 8, 32, 64, 128)
         for engine in ("fmpy", "direct"):
             assert res["followers"][n]["rtf"][engine] > 0
+
+
+def test_the_reference_kernels_compute_the_blocks_numbers_bit_for_bit():
+    """The benchmark's reference kernels (orchestration.campaigns.kernels) replay the paper scenario's inputs of
+    each flat-state block with the same outputs, bit for bit: the kernel ratio compares equal work."""
+    from orchestration.campaigns.bench import bench_kernels
+
+    res = bench_kernels(steps=300, repeats=1)
+    assert set(res) == {"leader", "plant", "controller"}
+    for name, entry in res.items():
+        assert entry["bit_identical"] is True, name
+        assert entry["steps"] == 300 and entry["step_values_us"] > 0 and entry["kernel_us"] > 0
+
+
+def test_a_kernel_refuses_a_configuration_it_does_not_cover():
+    from mwmr_blocks import Leader, LeaderParams, Plant, PlantParams, WheelController
+    from mwmr_blocks.params import ControllerParams
+    from orchestration.campaigns.kernels import eso_asmc_kernel, leader_kernel, plant_kernel
+
+    import pytest
+
+    with pytest.raises(ValueError, match="paper's configuration"):
+        plant_kernel(Plant(params=PlantParams(method="euler")))
+    with pytest.raises(ValueError, match="paper's configuration"):
+        leader_kernel(Leader(LeaderParams(substeps=2)))
+    with pytest.raises(ValueError, match="ESO-ASMC"):
+        eso_asmc_kernel(WheelController(ControllerParams(controller="smc")))
