@@ -36,6 +36,8 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
+from mwmr_blocks import condense
+
 from . import FMU_NAMES, documentation, native
 from .models import MODELS, Model, interface
 from .variables import DISPLAY_UNITS, UNITS, display_unit
@@ -81,7 +83,8 @@ def source_hash() -> str:
 
     # the record of the building Python is part of the FMU (hosts without Python load that one)
     h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n{fmu_requirements()}\n{native.python_record()}".encode())
-    for path in sorted([*BLOCKS_DIR.glob("*.py"), *HERE.glob("*.py"), *native.CSRC.glob("*.[ch]")]):
+    for path in sorted([*BLOCKS_DIR.glob("*.py"), *HERE.glob("*.py"), *native.CSRC.glob("*.[ch]"),
+                        *(BLOCKS_DIR / "csrc").glob("*.[ch]")]):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()
@@ -212,7 +215,9 @@ def _stage_package(stage: Path, name: str, package: str) -> Path:
     """``stage/<package>/`` holding ``mwmr_blocks`` and this FMU's adapter modules, imports privatised."""
     root = stage / package
     blocks = root / "mwmr_blocks"
-    shutil.copytree(BLOCKS_DIR, blocks, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    shutil.copytree(BLOCKS_DIR, blocks, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so"))
+    # the MPC's compiled condensing, built here with the project's toolchain: the FMU needs no compiler where it runs
+    condense.build(blocks / condense.PREBUILT.name)
     (root / "fmus").mkdir()
     (root / "__init__.py").write_text(f'"""Private copy of mwmr_blocks and the {name} adapter (see fmus.build)."""\n')
     for src in [HERE / f for f in ADAPTER_FILES] + [HERE / f"{name}.py"]:

@@ -13,15 +13,14 @@ headers from the fmpy package.  The binary is linked against no libpython: it bi
 from __future__ import annotations
 
 import os
-import shlex
-import shutil
 import site
-import subprocess
 import sys
 import sysconfig
 import tempfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
+
+from mwmr_blocks import toolchain
 
 CSRC = Path(__file__).resolve().parent / "csrc"
 #: The layer's C sources (the model table is generated beside them per FMU).
@@ -33,9 +32,8 @@ LINUX_BINARY = f"binaries/{PLATFORM}/{{model}}.so"
 PYTHON_RECORD = "resources/mwmr_python.txt"
 #: The environment variable naming another libpython for hosts without Python (csrc/mwmr_python.h).
 LIBPYTHON_ENV = "MWMR_FMU_LIBPYTHON"
-#: Compiler flags: C11, optimised, position-independent, only the fmi2 functions exported, every warning an error.
-CFLAGS = ("-std=c11", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wshadow",
-          "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wno-missing-field-initializers")
+#: Compiler flags: the project's toolchain (mwmr_blocks.toolchain; only the fmi2 functions are exported).
+CFLAGS = toolchain.CFLAGS
 #: Linked so: the C library's loader, threads, maths; and ``-z nodelete``: a dlclose (FMPy's freeInstance unloads the
 #: library every time) keeps it loaded, so that what it made once per process (the boot module's globals in
 #: Python, the model's value-reference lists) is made once, not again (and leaked) at every load.  The layer
@@ -50,7 +48,7 @@ _INITIAL = {None: "MWMR_INITIAL_NONE", "exact": "MWMR_EXACT", "approx": "MWMR_AP
 _TYPE = {"Real": "MWMR_REAL", "Integer": "MWMR_INTEGER", "Boolean": "MWMR_BOOLEAN", "String": "MWMR_STRING"}
 
 
-class NativeBuildError(RuntimeError):
+class NativeBuildError(toolchain.ToolchainError):
     """The native layer cannot be built here (the message says what is missing)."""
 
 
@@ -132,26 +130,24 @@ def fmi_headers() -> Path:
 
 
 def compiler() -> list[str]:
-    """The C compiler command: ``$CC`` (may hold arguments), else ``cc``."""
-    cmd = shlex.split(os.environ.get("CC") or "cc")
-    if not cmd or shutil.which(cmd[0]) is None:
-        raise NativeBuildError(f"no C compiler: {cmd[0] if cmd else 'CC'} is not on PATH; the FMUs' native FMI layer "
-                               f"is compiled when they are built (Debian: apt-get install gcc; or set CC)")
-    return cmd
+    """The C compiler command of the project's toolchain (``$CC``, else ``cc``)."""
+    try:
+        return toolchain.compiler()
+    except toolchain.ToolchainError as exc:
+        raise NativeBuildError(f"{exc}; the FMUs' native FMI layer is compiled when they are built") from None
 
 
 def compile_layer(table_source: str, out: Path) -> Path:
     """Compile the layer with ``table_source`` (:func:`model_table`) into the shared library ``out``."""
+    compiler()  # (its message when there is none)
     with tempfile.TemporaryDirectory(prefix="mwmr_native_") as tmp:
         table = Path(tmp) / "mwmr_model_table.c"
         table.write_text(table_source)
-        cmd = [*compiler(), *CFLAGS, f"-I{CSRC}", f"-I{fmi_headers()}", *(str(CSRC / s) for s in SOURCES), str(table),
-               "-o", str(out), *LIBS]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise NativeBuildError(f"compiling the native FMI layer failed ({shlex.join(cmd)}):\n"
-                                   f"{done.stderr.strip() or done.stdout.strip()}")
-    return out
+        try:
+            return toolchain.compile_shared([*(CSRC / s for s in SOURCES), table], out, [CSRC, fmi_headers()], LIBS,
+                                            "the native FMI layer")
+        except toolchain.ToolchainError as exc:
+            raise NativeBuildError(str(exc)) from None
 
 
 def libpython() -> str | None:

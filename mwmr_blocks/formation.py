@@ -47,6 +47,15 @@ def linear_model(leader_body_velocity: np.ndarray) -> np.ndarray:
     return np.array([[0.0, wl, -vyl], [-wl, 0.0, vxl], [0.0, 0.0, 0.0]])
 
 
+def discrete_model(leader_body_velocity, Ts: float) -> np.ndarray:
+    """Eq. (18) of one follower, ``A_d = I + Ts A`` with A of (16), from floats: the same numbers as
+    ``discretize(linear_model(v), Ts)[0]`` (each entry is one product, ``0 - Ts a`` where A holds ``-a``), without
+    building A."""
+    vxl, vyl, wl = leader_body_velocity
+    a, b, c = Ts * float(wl), Ts * float(vyl), Ts * float(vxl)
+    return np.array([[1.0, a, 0.0 - b], [0.0 - a, 1.0, c], [0.0, 0.0, 1.0]])
+
+
 def stacked_linear_model(leader_body_velocity: np.ndarray, n_followers: int) -> np.ndarray:
     """Eq. (17): block-diagonal A of n followers of one leader (one 3-state block each)."""
     return np.kron(np.eye(n_followers), linear_model(leader_body_velocity))

@@ -9,7 +9,7 @@ import numpy as np
 
 from .block import Sampler, State, StepOut, names
 from .dynamics import matvec3, rows
-from .formation import NX, discretize, linear_model, relative_state, stacked_linear_model
+from .formation import NX, discrete_model, discretize, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
 from .qp import MPCProblem, QPBackend, QPResult, Repeated, backend_options, make_backend
@@ -29,10 +29,6 @@ def backend_from_params(params: MPCParams) -> QPBackend:
     """The QP back end named by ``params.qp`` with its options from ``params`` (the registry
     :data:`mwmr_blocks.qp.BACKENDS` says which fields)."""
     return make_backend(params.qp, **backend_options(params.qp, params))
-
-
-_I_NX = np.eye(NX)
-_I_NX.setflags(write=False)
 
 
 @functools.lru_cache(maxsize=32)
@@ -58,11 +54,11 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
     if constants is None:
         constants = constant_data(params, n_followers)
     if n_followers == 1:
-        A_d = _I_NX + params.Ts * linear_model(leader_velocity)  # (18)
+        A_d = discrete_model(leader_velocity, params.Ts)  # (18)
     else:
         A_d = discretize(stacked_linear_model(leader_velocity, n_followers), params.Ts)[0]
-    return MPCProblem(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,
-                      **constants)
+    return MPCProblem.of(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,
+                         **constants)
 
 
 class FormationMPC(Sampler):

@@ -9,9 +9,14 @@ Back ends share one interface, :meth:`QPBackend.solve`, chosen by name with :fun
 
 - ``osqp``: the condensed QP (24), set up once with a fixed sparsity pattern, updated per step,
   warm-started from the caller's state, its status always checked;
+- ``daqp``: the same condensed QP on a dual active-set solver (optional package);
 - ``dnn``: the paper's delayed projection neural network (25)-(28) integrated in fictitious time;
 - ``cvxpy``: the reference, written from the cost (23) and constraints (20) with ``cp.Variable`` over
   states, inputs and increments, without the condensed matrices, so that it checks the assembly too.
+
+``osqp`` and ``daqp`` condense (19)-(24) in one compiled call (:mod:`mwmr_blocks.condense`, C); the numpy
+formulation here (:func:`prediction`, :func:`condensed_cost`, :func:`inequality_rows`) is its oracle and the
+fallback where no compiled library can be had.
 
 A failed solve never raises: it returns a :class:`QPResult` with ``ok = False``, its status text and the
 documented fallback ``du = 0`` (hold the previous input, which satisfied every input bound).
@@ -19,12 +24,15 @@ documented fallback ``du = 0`` (hold the previous input, which satisfied every i
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from . import condense
 
 
 #: Status codes reported by every back end (and by the FormationMPC output ``qp_status``).
@@ -55,6 +63,17 @@ class MPCProblem:
     #: (:func:`mwmr_blocks.mpc.build_problem` passes the set made once per parameters); None: computed here
     repeated_vectors: "Repeated | None" = None
 
+    @classmethod
+    def of(cls, **fields) -> "MPCProblem":
+        """The problem of ``fields`` (every field but ``repeated_vectors`` given), made without the frozen
+        dataclass's per-field ``object.__setattr__`` (4 us of an MPC step of 30); the same object as ``cls(**fields)``."""
+        problem = object.__new__(cls)
+        problem.__dict__.update(fields)
+        problem.__dict__.setdefault("repeated_vectors", None)
+        if problem.__dict__.keys() != _PROBLEM_FIELDS:
+            raise TypeError(f"MPCProblem.of: fields {sorted(_PROBLEM_FIELDS ^ problem.__dict__.keys())} missing or unknown")
+        return problem
+
     @property
     def nx(self) -> int:
         return self.A_d.shape[0]
@@ -72,6 +91,9 @@ class MPCProblem:
         return repeated(self).state_bounds
 
 
+_PROBLEM_FIELDS = frozenset(f.name for f in dataclasses.fields(MPCProblem))
+
+
 @dataclass(frozen=True)
 class QPResult:
     """Outcome of one solve.  ``du`` is the optimal increment sequence (or the fallback zeros)."""
@@ -83,6 +105,8 @@ class QPResult:
     solve_time: float
     primal: np.ndarray = field(default_factory=lambda: np.zeros(0))
     dual: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: seconds inside the solver's own solve call (``solve_time`` is the whole step: QP data, updates, solve)
+    solver_time: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -297,43 +321,53 @@ class OSQPBackend(QPBackend):
         self._core = self._solver._solver
         self._inf = float(self._solver.constant("OSQP_INFTY"))
         self._key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+        self._condenser = condense.condenser(problem, self._inf)  # None: numpy condenses
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
         start = time.perf_counter()
         key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
         if self._solver is None or key != self._key:
             self._setup(problem)
-        Y, gamma, x_free, Phi = condensed_cost(problem)
-        C, lo, hi = inequality_rows(problem, x_free, Phi)
         n = problem.n_var
         r = repeated(problem)
-        l = np.concatenate([r.neg_du_max, lo])
-        u = np.concatenate([r.du_max, hi])
+        if self._condenser is not None:  # (19)-(24) and the bounds of (20) in one compiled call
+            Y, gamma, x_free, Phi, P_x, l, u = self._condenser.qp_data(problem, r)
+        else:
+            Y, gamma, x_free, Phi = condensed_cost(problem)
+            _, lo, hi = inequality_rows(problem, x_free, Phi)
+            l = np.maximum(np.concatenate([r.neg_du_max, lo]), -self._inf)
+            u = np.minimum(np.concatenate([r.du_max, hi]), self._inf)
+            P_x = Y.take(self._P_flat)
         # the compiled solver object behind osqp.OSQP: its update/solve calls are the same as the public
         # wrapper's without the wrapper's per-call bookkeeping (about 40 us of the MPC step; see BENCHMARKS.md)
         s = self._core
-        Ax = np.vstack([np.eye(n), C])[self._A_rows, self._A_cols] if problem.has_state_bounds else None
-        s.update_data_vec(q=gamma, l=np.maximum(l, -self._inf), u=np.minimum(u, self._inf))
-        # without state bounds A = [I; T] is constant and stays as set up
-        s.update_data_mat(P_x=Y.take(self._P_flat), P_i=None, A_x=Ax, A_i=None)
+        if problem.has_state_bounds:  # A = [I; T; Phi]; without state bounds A = [I; T] is constant, as set up
+            C = inequality_rows(problem, x_free, Phi)[0]
+            Ax = np.vstack([np.eye(n), C])[self._A_rows, self._A_cols]
+        else:
+            Ax = None
+        s.update_data_vec(q=gamma, l=l, u=u)
+        s.update_data_mat(P_x=P_x, P_i=None, A_x=Ax, A_i=None)
         s.update_rho(self.rho)
         m = l.shape[0]
         x0 = primal0 if primal0.shape == (n,) else np.zeros(n)
         y0 = dual0 if dual0.shape == (m,) else np.zeros(m)
         s.warm_start(x0, y0)
+        solve_start = time.perf_counter()
         s.solve()
+        solver_time = time.perf_counter() - solve_start
         elapsed = time.perf_counter() - start
         info = s.info
         status_val = int(info.status_val)
         text = OSQP_STATUS_TEXT.get(status_val) or str(info.status)
-        x = np.array(s.solution.x, dtype=float, copy=True)
-        y = np.array(s.solution.y, dtype=float, copy=True)
+        solution = s.solution
+        x, y = solution.x, solution.y  # (each access copies OSQP's arrays into new numpy arrays)
         iters = int(info.iter)
         if status_val == 1 and _finite(x):
-            return QPResult(x, STATUS_SOLVED, text, iters, elapsed, x, y)
+            return QPResult(x, STATUS_SOLVED, text, iters, elapsed, x, y, solver_time)
         if status_val == 2 and _finite(x):
-            return QPResult(x, STATUS_INACCURATE, text, iters, elapsed, x, y)
-        return fallback(problem, f"osqp: {text}", iters, elapsed)
+            return QPResult(x, STATUS_INACCURATE, text, iters, elapsed, x, y, solver_time)
+        return replace(fallback(problem, f"osqp: {text}", iters, elapsed), solver_time=solver_time)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -509,21 +543,31 @@ class DAQPBackend(QPBackend):
         self.primal_tol = primal_tol
         self._model = None
         self._key = None
+        self._condenser = None
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
         start = time.perf_counter()
-        Y, gamma, x_free, Phi = condensed_cost(problem)
-        C, lo, hi = inequality_rows(problem, x_free, Phi)
+        key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+        if self._condenser is None or self._condenser.key != key:
+            self._condenser = condense.condenser(problem, _BIG)  # None: numpy condenses
         r = repeated(problem)
-        upper = np.minimum(np.concatenate([r.du_max, hi]), _BIG)
-        lower = np.maximum(np.concatenate([r.neg_du_max, lo]), -_BIG)
-        key = (Y.shape, C.shape)
+        if self._condenser is not None:  # (19)-(24) and the bounds of (20) in one compiled call
+            Y, gamma, x_free, Phi, _, lower, upper = self._condenser.qp_data(problem, r)
+            C = (inequality_rows(problem, x_free, Phi)[0]
+                 if problem.has_state_bounds or self._model is None or key != self._key else None)
+        else:
+            Y, gamma, x_free, Phi = condensed_cost(problem)
+            C, lo, hi = inequality_rows(problem, x_free, Phi)
+            upper = np.minimum(np.concatenate([r.du_max, hi]), _BIG)
+            lower = np.maximum(np.concatenate([r.neg_du_max, lo]), -_BIG)
         try:
             if self._model is None or key != self._key:
                 self._model = self._daqp.Model()
                 self._model.settings = {"primal_tol": self.primal_tol}
                 self._sense = np.zeros(upper.shape[0], dtype=np.int32)
-                flag = self._model.setup(Y, gamma, np.array(C, order="C"), upper, lower, self._sense)
+                # (copies: DAQP may keep the arrays it is set up with, and the condenser's buffers change)
+                flag = self._model.setup(Y.copy(), gamma.copy(), np.array(C, order="C"), upper.copy(), lower.copy(),
+                                         self._sense)
                 flag = flag[0] if isinstance(flag, tuple) else flag
                 if flag < 0:
                     self._model = None
@@ -532,9 +576,11 @@ class DAQPBackend(QPBackend):
             else:
                 self._sense.fill(0)  # a cold active set (DAQP may have written its last one here)
                 # the constraint matrix [T] (or [T; Phi]) is constant without state bounds
-                self._model.update(H=Y, f=gamma, A=np.array(C, order="C") if problem.has_state_bounds else None, bupper=upper,
-                                   blower=lower, sense=self._sense)
+                self._model.update(H=Y, f=gamma, A=np.array(C, order="C") if problem.has_state_bounds else None,
+                                   bupper=upper, blower=lower, sense=self._sense)
+            solve_start = time.perf_counter()
             x, _, exitflag, info = self._model.solve()
+            solver_time = time.perf_counter() - solve_start
         except Exception as exc:  # the solver's own error: report, never raise
             self._model = None
             return fallback(problem, f"daqp: {exc}", 0, time.perf_counter() - start)
@@ -543,8 +589,8 @@ class DAQPBackend(QPBackend):
         x = np.asarray(x, dtype=float)
         if exitflag in DAQP_OK and _finite(x):
             return QPResult(x.copy(), STATUS_SOLVED if exitflag == 1 else STATUS_INACCURATE,
-                            f"daqp exitflag {exitflag}", iters, elapsed, x.copy())
-        return fallback(problem, f"daqp: exitflag {exitflag}", iters, elapsed)
+                            f"daqp exitflag {exitflag}", iters, elapsed, x.copy(), solver_time=solver_time)
+        return replace(fallback(problem, f"daqp: exitflag {exitflag}", iters, elapsed), solver_time=solver_time)
 
 
 #: DAQP exit flags that carry a usable solution (1 optimal, 2 soft optimal).
