@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Number of formation states per follower, x = [lx, ly, theta_e].
@@ -18,6 +20,16 @@ def relative_state(leader_pose: np.ndarray, follower_pose: np.ndarray) -> np.nda
     c, s = np.cos(thl), np.sin(thl)
     dx, dy = xf - xl, yf - yl
     return np.array([dx * c + dy * s, -dx * s + dy * c, thf - thl])
+
+
+def relative_position(leader_pose, follower_pose) -> tuple[float, float, float]:
+    """Eq. (14) on floats, one follower: ``(lx, ly, theta_e)`` as :func:`relative_state` (with ``math``'s cosine and
+    sine, which may differ from numpy's in the last bit)."""
+    xl, yl, thl = leader_pose
+    xf, yf, thf = follower_pose
+    c, s = math.cos(thl), math.sin(thl)
+    dx, dy = xf - xl, yf - yl
+    return dx * c + dy * s, -dx * s + dy * c, thf - thl
 
 
 def relative_rate(leader_pose, follower_pose, leader_world_velocity, follower_world_velocity) -> np.ndarray:

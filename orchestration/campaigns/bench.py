@@ -246,6 +246,57 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     }
 
 
+def bookkeeping_replay(system, result) -> float:
+    """Seconds the master loop's bookkeeping takes over a run, measured apart: the calls the loop makes besides
+    the engine's step at every communication point (the interruption check, the record with its metrics
+    accumulator, the divergence monitor, the progress bar, :func:`orchestration.loop.master.run`) replayed, with
+    fresh objects of the same kind, on the run's own rows (kept every row), in the loop's order."""
+    from orchestration import interrupt
+    from orchestration.loop.divergence import Monitor
+    from orchestration.loop.master import PROGRESS_EVERY
+    from orchestration.loop.progress import Progress
+    from orchestration.results.metrics import MetricsAccumulator
+    from orchestration.results.record import Record
+
+    rows = np.asarray(result.data)[:, 1:]
+    parameters = {c.name: dict(c.parameters) for c in system.components}
+    columns = list(result.columns)
+    acc = MetricsAccumulator(result.system, columns, parameters)
+    record = Record(columns, accumulator=acc)
+    monitor = Monitor(result.system, columns, result.system.divergence)
+    t0, h, n = system.start_time, system.step, len(rows) - 1
+    record.append(t0, rows[0].copy())
+    monitor.start(t0, rows[0])
+    bar = Progress(n, system.name, "step", False)
+    append, check, pending = record.append, monitor.check, interrupt.pending
+    values = np.empty(rows.shape[1])  # the engine's vector, which the loop hands on (the record copies it)
+    start = time.perf_counter()
+    for k in range(n):
+        if pending() is not None:  # pragma: no cover - no signal in a benchmark
+            break
+        values[:] = rows[k + 1]
+        t_next = t0 + (k + 1) * h
+        append(t_next, values)
+        check(k + 1, t_next, values)
+        if k % PROGRESS_EVERY == 0:
+            bar.update(min(PROGRESS_EVERY, n - k))
+    elapsed = time.perf_counter() - start
+    bar.close()
+    record.close()
+    acc.result(True)
+    copy_cost = _copy_cost(rows)
+    return elapsed - copy_cost
+
+
+def _copy_cost(rows: np.ndarray) -> float:
+    """Seconds of the replay's own row copies (which the real loop does not make), measured the same way."""
+    values = np.empty(rows.shape[1])
+    start = time.perf_counter()
+    for k in range(len(rows) - 1):
+        values[:] = rows[k + 1]
+    return time.perf_counter() - start
+
+
 def component_steps(system) -> int:
     """Component steps of a run of ``system``: each component steps every ``r``-th base step."""
     return sum(system.n_steps // system.ratio(c) for c in system.components)

@@ -14,9 +14,8 @@ import math
 
 import numpy as np
 
-from mwmr_blocks import metrics as M
 from mwmr_blocks.controllers import TAU
-from mwmr_blocks.formation import relative_state
+from mwmr_blocks.formation import relative_position
 from mwmr_blocks.plant import POSE
 from orchestration.results.status import Diverged
 from orchestration.systems.bounds import Bounds
@@ -45,23 +44,28 @@ class Monitor:
         index = {c: i for i, c in enumerate(columns)}
         self.chains = [f for f in followers(system) if f["leader"] and f["plant"] and f["mpc"]
                        and f"{f['leader']}.{POSE[0]}" in index and f"{f['plant']}.{POSE[0]}" in index]
-        pose = lambda inst: [index[f"{inst}.{v}"] for v in POSE]  # noqa: E731
-        self.leader_idx = np.array([pose(f["leader"]) for f in self.chains], dtype=int).reshape(-1, 3)
-        self.plant_idx = np.array([pose(f["plant"]) for f in self.chains], dtype=int).reshape(-1, 3)
+        # per chain, the leader's pose then the follower's: six positions in the value vector
+        self.pose_idx = np.array([index[f"{inst}.{v}"] for f in self.chains for inst in (f["leader"], f["plant"])
+                                  for v in POSE], dtype=int)
         params = {c.name: c.parameters for c in system.components}
-        self.offset = np.array([formation_offset(params, f["mpc"]) for f in self.chains], dtype=float).reshape(-1, 2)
+        self.offset = [tuple(formation_offset(params, f["mpc"])) for f in self.chains]
         ctrls = [f for f in followers(system) if f["plant"] and f"{f['ctrl']}.{TAU[0]}" in index]
         self.tau_idx = np.array([index[f"{f['ctrl']}.{tau}"] for f in ctrls for tau in TAU], dtype=int)
         plants = {f["plant"]: system.component(f["plant"]).params()["robot"] for f in ctrls}
-        tau_max = [plants[f["plant"]].tau_max for f in ctrls for _ in TAU]
-        self.tau_limit = self.bounds.torque_factor * np.array(tau_max, dtype=float)
-        self.over_since = np.full(len(self.tau_idx), np.nan)
-        self.error0: np.ndarray | None = None
+        self.tau_limit = [self.bounds.torque_factor * plants[f["plant"]].tau_max for f in ctrls for _ in TAU]
+        #: per torque, the time since which it is above its limit (None: it is not)
+        self.over_since: list[float | None] = [None] * len(self.tau_idx)
+        self.error0: list[float] | None = None
 
-    def _formation_error(self, values: np.ndarray) -> np.ndarray:
-        """Eq. (14): every follower's position in its leader's frame, its distance from the desired offset."""
-        lx, ly, _ = relative_state(values[self.leader_idx].T, values[self.plant_idx].T)  # one column each
-        return M.formation_error(np.column_stack([lx, ly]), self.offset.T)
+    def _formation_error(self, values: np.ndarray) -> list[float]:
+        """Eq. (14): every follower's position in its leader's frame, its distance from the desired offset (floats:
+        a check of a few chains costs microseconds, not the tens of small numpy calls it took)."""
+        v = values.take(self.pose_idx).tolist()
+        out = []
+        for i, (ox, oy) in enumerate(self.offset):
+            lx, ly, _ = relative_position(v[6 * i:6 * i + 3], v[6 * i + 3:6 * i + 6])
+            out.append(math.hypot(lx - ox, ly - oy))
+        return out
 
     def start(self, t: float, values: np.ndarray, check: bool = True) -> None:
         """The values at the start; ``check=False``: an initial row an outside master could not complete (it
@@ -77,23 +81,32 @@ class Monitor:
 
     def check(self, k: int, t: float, values: np.ndarray) -> None:
         """Raise :class:`Diverged` if a bound is passed at communication point ``k`` (time ``t``)."""
-        self.check_finite(t, values)
+        # every value finite: so is their sum, unless a value is not (or the sum overflows, for values near 1e308:
+        # then the exact check decides); one reduction instead of isfinite's array and its all()
+        if not math.isfinite(values.sum()):
+            self.check_finite(t, values)
         if k % self.every:
             return
         b = self.bounds
-        if len(self.chains):
+        if self.chains:
             err = self._formation_error(values)
-            worst = int(np.argmax(err - self.error0))
+            rise = [e - e0 for e, e0 in zip(err, self.error0)]
+            worst = max(range(len(rise)), key=rise.__getitem__)
             if err[worst] > self.error0[worst] + b.formation_error_rise:
                 raise Diverged(t, f"formation error of {self.chains[worst]['plant']}", float(err[worst]),
                                f"initial {self.error0[worst]:.3g} m + bound {b.formation_error_rise:g} m")
         if len(self.tau_idx):
-            tau = values[self.tau_idx]
-            over = np.abs(tau) > self.tau_limit
-            self.over_since = np.where(over, np.where(np.isnan(self.over_since), t, self.over_since), np.nan)
-            held = np.where(over, t - self.over_since, -1.0)
-            i = int(np.argmax(held))
-            if held[i] >= b.torque_duration:
-                raise Diverged(t, self.columns[self.tau_idx[i]], float(tau[i]),
-                               f"|tau| above {b.torque_factor:g} x tau_max = {self.tau_limit[i]:g} N m for "
+            since, worst, held_worst = self.over_since, -1, -1.0
+            for i, (tau, limit) in enumerate(zip(values.take(self.tau_idx).tolist(), self.tau_limit)):
+                if abs(tau) > limit:
+                    if since[i] is None:
+                        since[i] = t
+                    if t - since[i] > held_worst:
+                        worst, held_worst = i, t - since[i]
+                else:
+                    since[i] = None
+            if worst >= 0 and held_worst >= b.torque_duration:
+                tau = float(values[self.tau_idx[worst]])
+                raise Diverged(t, self.columns[self.tau_idx[worst]], tau,
+                               f"|tau| above {b.torque_factor:g} x tau_max = {self.tau_limit[worst]:g} N m for "
                                f"{b.torque_duration:g} s")
