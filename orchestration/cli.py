@@ -67,6 +67,17 @@ def _system_from_args(args):
     return system.with_overrides(stop_time=args.stop_time, coupling=args.coupling)
 
 
+def _positive_int(text: str) -> int:
+    """An argument that is a whole number, at least 1 (argparse names the option and the value otherwise)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is invalid: must be at least 1")
+    return value
+
+
 def _progress(args) -> bool | None:
     return False if getattr(args, "quiet", False) else None
 
@@ -86,10 +97,12 @@ def _run(args) -> int:
         _check_disk(system, every, out)
         with outdir.claim(out), interrupt.stop_on_signals():
             result = run(system, engine=args.engine, fmu_dir=args.fmu_dir, progress=_progress(args),
-                         csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every))
+                         csv_path=out / "results.csv", output_every=every, keep_every=_keep_every(system, every),
+                         processes=args.processes)
             late = None
             try:
-                metrics = write_run(result, out, extra={"output_interval_s": every * system.step},
+                metrics = write_run(result, out, extra={"output_interval_s": every * system.step,
+                                                        "processes": args.processes},
                                     figures=not args.no_figures)
                 late = interrupt.pending() if result.status.status != "interrupted" else None
             except OSError as exc:  # a full disk, say: what could be written stays
@@ -402,6 +415,9 @@ def make_parser() -> argparse.ArgumentParser:
                    help="record results.csv every T s, a multiple of the base step h (default: every step; the "
                         "metrics always use every step)")
     p.add_argument("--no-figures", action="store_true", help="do not draw DIR/figures/ (default: draw them)")
+    p.add_argument("--processes", type=_positive_int, default=1, metavar="N",
+                   help="split the followers over N worker processes, each with its own leader (the same results, "
+                        "bit for bit; engines fmpy and direct; default: 1, this process)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("compare", help="ESO-ASMC, RATSMC and SMC on one scenario: Tables 2-3 beside the paper's, "

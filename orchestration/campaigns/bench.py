@@ -31,6 +31,8 @@ QUICK_SCALING = (1, 2, 4)
 #: Followers of the real-time benchmark (formation scenario, h = 0.01 s, both engines side by side).
 FOLLOWERS = (1, 8, 32, 64, 128)
 QUICK_FOLLOWERS = (1, 8)
+#: Worker processes of the split followers runs (``followers.<n>.rtf.fmpy_2proc``).
+SPLIT_PROCESSES = 2
 #: Simulated time of each followers run, s.
 FOLLOWERS_STOP = 5.0
 QUICK_FOLLOWERS_STOP = 0.5
@@ -334,15 +336,28 @@ def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=Non
     """The formation scenario (h = 0.01 s) with n followers through both engines, side by side: the real-time
     factor of the stepping loop (simulated time / loop wall time; loading and initialising n x 3 + 1
     components is reported apart as ``setup_s``)."""
-    from orchestration.systems.scenarios import PAPER_STEP
+    from orchestration.loop.master import run
+    from orchestration.systems.scenarios import PAPER_STEP, formation
 
+    keep = int(round(stop_time / PAPER_STEP))
     out: dict = {}
-    for n, engine, r in formation_runs(ns, stop_time, ("fmpy", "direct"), fmu_dir,
-                                       keep_every=int(round(stop_time / PAPER_STEP))):
+    for n, engine, r in formation_runs(ns, stop_time, ("fmpy", "direct"), fmu_dir, keep_every=keep):
         entry = out.setdefault(str(n), {"rtf": {}, "loop_s": {}, "setup_s": {}})
         entry["rtf"][engine] = stop_time / r.loop_time
         entry["loop_s"][engine] = r.loop_time
         entry["setup_s"][engine] = r.wall_time - r.loop_time
+    for n in ns:  # the followers over two worker processes, each with its own leader (its loop: the slower worker's)
+        if n < SPLIT_PROCESSES:
+            continue
+        r = run(formation(n).with_overrides(stop_time=stop_time), engine="fmpy", fmu_dir=fmu_dir, progress=False,
+                keep_every=keep, processes=SPLIT_PROCESSES)
+        if not r.ok:
+            raise RuntimeError(f"formation run n={n} (fmpy, {SPLIT_PROCESSES} processes) failed: {r.status}")
+        entry = out[str(n)]
+        key = f"fmpy_{SPLIT_PROCESSES}proc"
+        entry["rtf"][key] = stop_time / r.loop_time
+        entry["loop_s"][key] = r.loop_time
+        entry["setup_s"][key] = r.wall_time - r.loop_time
     return out
 
 

@@ -61,7 +61,8 @@ def _available_memory() -> int:
 
 def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None, progress: bool | None = None,
         archives: dict | None = None, csv_path: Path | None = None, output_every: int = 1,
-        keep_every: int | None = None, zero_initial_inputs: bool = False, workdir: Path | None = None) -> RunResult:
+        keep_every: int | None = None, zero_initial_inputs: bool = False, workdir: Path | None = None,
+        processes: int = 1, _stop_at: list[int] | None = None) -> RunResult:
     """Run ``system`` with ``engine``; never raises for a component failure, a divergence or an interruption
     (see ``RunResult.status``).  The system is validated first (parameter ranges, unconnected inputs): an
     invalid one raises ``SystemError_`` before any FMU is instantiated.
@@ -72,10 +73,20 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     input at 0 instead of the initial outputs (what hosts that skip the initial exchange do, FMPy's
     ``simulate_ssp`` among them).  Interruption: inside :func:`orchestration.interrupt.stop_on_signals`
     a SIGINT or SIGTERM ends the run at the next communication point with status ``interrupted``.
-    ``workdir``: where extracted FMUs and SSP exports go (default: the system's temporary folder)."""
+    ``workdir``: where extracted FMUs and SSP exports go (default: the system's temporary folder).
+    ``processes``: split the followers over so many worker processes, each with its own leader
+    (:mod:`orchestration.loop.parallel`; the same result, bit for bit; engines ``fmpy`` and ``direct``).
+    ``progress`` may also be a :class:`~orchestration.loop.progress.Progress` to report to."""
     engine_name = engine
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")
+    if processes != 1:
+        from orchestration.loop.parallel import run_split
+
+        if archives is not None:
+            raise ValueError("archives cannot be shared with worker processes: give fmu_dir (each worker extracts)")
+        return run_split(system, processes, engine, fmu_dir, progress, csv_path, output_every, keep_every,
+                         zero_initial_inputs, workdir)
     if system.coupling not in COUPLINGS:
         raise ValueError(f"coupling = {system.coupling!r} is invalid: must be one of {', '.join(COUPLINGS)}")
     validate(system)
@@ -122,13 +133,16 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         for j, values in enumerate(early):
             record.append(t0 + (j + 1) * h, values)
             monitor.check(j + 1, t0 + (j + 1) * h, values)
-        bar = Progress(n_steps, system.name, "step", progress)
+        bar = progress if isinstance(progress, Progress) else Progress(n_steps, system.name, "step", progress)
         advance, append, check, pending = engine.advance, record.append, monitor.check, interrupt.pending
+        # a split run's worker is asked to stop before step _stop_at[0] (where another worker's part failed), so
+        # that its rows and metrics end where the one-process run's would (orchestration.loop.parallel)
+        stop_at = _stop_at if _stop_at is not None else [n_steps]
         loop_start = _time.perf_counter()
         for k in range(k, n_steps):
             signum = pending()
-            if signum is not None:
-                raise Interrupted(signum, t0 + k * h)
+            if signum is not None or k >= stop_at[0]:
+                raise Interrupted(signum or signal.SIGINT, t0 + k * h)
             values = advance(k)
             t_next = t0 + (k + 1) * h
             append(t_next, values)
