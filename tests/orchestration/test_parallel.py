@@ -215,4 +215,4 @@ def test_a_script_without_a_main_guard_runs_a_split_formation(tmp_path):
                       "print(r.status.status, len(r.columns))\n")
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split("\n")[:2] == ["started", "ok 126"], proc.stdout  # (2 x 59 + the leader's 8 columns)
+    assert proc.stdout.split("\n")[:2] == ["started", "ok 126"], proc.stdout  # (2 x 58 + the leader's 10 columns)
