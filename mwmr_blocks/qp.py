@@ -298,6 +298,10 @@ class OSQPBackend(QPBackend):
         self.rho = rho
         self._solver = None
         self._key = None
+        # the imports here, when the back end is made (an FMU's instantiation), not at the first solve inside a
+        # run's stepping loop (scipy.sparse alone is about a tenth of a second)
+        import osqp  # noqa: F401
+        from scipy import sparse  # noqa: F401
 
     def _setup(self, problem: MPCProblem) -> None:
         import osqp

@@ -100,23 +100,33 @@ def bench_mpc(sequence, backends=BACKENDS, sizes=SIZES, seed: int = 0) -> dict:
             stacked_b = make_backend(name)
             single = FormationMPC(params, backend=make_backend(name))  # one follower's QP as the block solves it
             constants = constant_data(params, n)
-            t_stacked, t_sep = [], []
+            t_stacked, t_sep, t_solver = [], [], []
             warm_s = (np.zeros(0), np.zeros(0))
             warm = [(np.zeros(0), np.zeros(0))] * n
             limit = SAMPLES_PER_SIZE.get(n)
+            # warm-up, untimed: the first solve sets the solver up (and imports it); the timed sequence then
+            # starts cold again, as the paper's first sample does
+            x, u_prev, v_l = sequence[0]
+            stacked_b.solve(build_problem(params, np.tile(x, n), np.tile(u_prev, n), v_l, n, constants), *warm_s)
+            single.solve_qp(x, u_prev, v_l, *warm[0])
             for x, u_prev, v_l in sequence[:limit]:
                 xs = (x[None, :] + pert).reshape(-1)
                 us = np.tile(u_prev, n)
                 t0 = time.perf_counter()
                 res = stacked_b.solve(build_problem(params, xs, us, v_l, n, constants), *warm_s)
                 t_stacked.append(time.perf_counter() - t0)
+                t_solver.append(res.solver_time)
                 warm_s = (res.primal, res.dual)
                 t0 = time.perf_counter()
                 for i in range(n):
                     res = single.solve_qp(xs[3 * i:3 * i + 3], u_prev, v_l, *warm[i])
                     warm[i] = (res.primal, res.dual)
                 t_sep.append(time.perf_counter() - t0)
-            out[name][str(n)] = {**_stats(t_stacked), "separate": _stats(t_sep)}
+            entry = {**_stats(t_stacked), "separate": _stats(t_sep)}
+            if all(np.isfinite(t_solver)):  # the solver's own solve call within the same steps (osqp, daqp)
+                entry["solve_only_median"] = float(np.median(t_solver) * 1e6)
+                entry["step_over_solve"] = entry["median"] / entry["solve_only_median"]
+            out[name][str(n)] = entry
     # ratio to cvxpy (the OSQP-backed cvxpy reference), side by side
     ref = out.get("cvxpy-osqp") or out.get("cvxpy-clarabel")
     if ref:
@@ -219,6 +229,8 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
                     raise RuntimeError(f"benchmark run failed: {r.status}")
                 walls[engine].append(r.wall_time)
                 loops[engine].append(r.loop_time)
+                if engine == "fmpy":
+                    last_fmpy = r
                 if engine == "direct":
                     # the MPC's value of sample k is recorded one MPC step later: rows ratio, 2 ratio, ...
                     qp_time = float(np.sum(r["mpc1.qp_solve_time"][ratio::ratio]))
@@ -227,7 +239,10 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
             a.cleanup()
     fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
     sim = system.stop_time - system.start_time
+    bookkeeping = bookkeeping_replay(system, last_fmpy)
     return {
+        "bookkeeping_s": bookkeeping,
+        "bookkeeping_share": bookkeeping / float(np.median(loops["fmpy"])),
         "component_steps": component_steps(system),
         "fmpy_loop_s": float(np.median(loops["fmpy"])),
         "direct_loop_s": float(np.median(loops["direct"])),
@@ -319,6 +334,9 @@ def formation_runs(ns, stop_time: float, engines=("fmpy",), fmu_dir=None, **run_
 
     archives = prepare_archives(formation(1), fmu_dir)
     try:
+        for engine in engines:  # warm-up, untimed: imports and the first set-up of OSQP, outside the timed runs
+            run(formation(1).with_overrides(stop_time=WARMUP_S), engine=engine,
+                archives=archives if engine == "fmpy" else None, progress=False)
         for n in ns:
             system = formation(n).with_overrides(stop_time=stop_time)
             for engine in engines:
@@ -374,6 +392,25 @@ def bench_scaling(ns=SCALING, stop_time: float = SCALING_STOP, fmu_dir=None) -> 
     return out, fit
 
 
+#: The calibration loop's size and repeats (``machine()["calibration_s"]``, the median of the repeats).
+CALIBRATION_N = 1_000_000
+CALIBRATION_REPEATS = 5
+
+
+def calibration_s() -> float:
+    """Seconds of a fixed plain-Python loop (a sum of ``CALIBRATION_N`` float products), the median of
+    :data:`CALIBRATION_REPEATS`: a figure of this machine's speed for Python code, recorded beside every benchmark
+    so that runs on other machines (or the same machine under load) can be compared."""
+    times = []
+    for _ in range(CALIBRATION_REPEATS):
+        t0 = time.perf_counter()
+        acc = 0.0
+        for i in range(CALIBRATION_N):
+            acc += i * 0.5
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
 def machine() -> dict:
     cpu = platform.processor()
     try:
@@ -385,32 +422,48 @@ def machine() -> dict:
         pass
     from orchestration.results.files import versions
 
+    from mwmr_blocks import condense
+
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+            "calibration_s": calibration_s(), "calibration_loop": f"sum of {CALIBRATION_N} float products in Python",
+            "mpc_condensing": "compiled" if condense.library() is not None else f"numpy ({condense.UNAVAILABLE})",
             "versions": versions()}
 
 
 def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
+    host = machine()  # (its calibration loop first, on the idle machine)
     # the co-simulation figures first, while the machine is fresh (on a shared VM, minutes of solver
     # benchmarks measurably slow what follows), each engine alternating with the other over repeats
     paper = bench_paper(QUICK_PAPER_STOP if quick else None, fmu_dir, repeats=1 if quick else PAPER_REPEATS)
+    kernels = bench_kernels(QUICK_KERNEL_STEPS if quick else KERNEL_STEPS, 1 if quick else KERNEL_REPEATS)
     scaling, fit = bench_scaling(QUICK_SCALING if quick else SCALING, QUICK_SCALING_STOP if quick else SCALING_STOP,
                                  fmu_dir)
     followers = bench_followers(QUICK_FOLLOWERS if quick else FOLLOWERS,
                                 QUICK_FOLLOWERS_STOP if quick else FOLLOWERS_STOP, fmu_dir)
     seq = paper_qp_sequence(stop_time=QUICK_PAPER_STOP if quick else None)
     mpc = bench_mpc(seq[:QUICK_QPS] if quick else seq, backends, QUICK_SIZES if quick else SIZES)
-    return {"machine": machine(), "quick": quick, "mpc_step_us": mpc, "paper": paper,
+    return {"machine": host, "quick": quick, "mpc_step_us": mpc, "paper": paper, "kernels": kernels,
             "fmi_overhead_us_per_component_step": fmi_overhead_us(paper), "followers": followers,
             "scaling": scaling, "scaling_fit": fit}
 
 
 def format_table(res: dict) -> str:
-    lines = ["MPC step (QP build + solve), microseconds; stacked = one QP of n followers, separate = n QPs",
-             f"{'backend':16s} {'n':>3s} {'median':>10s} {'p99':>10s} {'sep. median':>12s} {'x vs cvxpy':>10s}"]
+    m = res["machine"]
+    lines = [f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}; calibration loop {m['calibration_s']:.3f} s "
+             f"({m['calibration_loop']}); MPC condensing {m['mpc_condensing']}", "",
+             "MPC step (QP build + solve), microseconds; stacked = one QP of n followers, separate = n QPs; solve = the "
+             "solver's own call in the same steps",
+             f"{'backend':16s} {'n':>3s} {'median':>10s} {'p99':>10s} {'sep. median':>12s} {'x vs cvxpy':>10s} "
+             f"{'solve':>8s} {'step/solve':>10s}"]
     for name, by_n in res["mpc_step_us"].items():
         for n, s in by_n.items():
             lines.append(f"{name:16s} {n:>3s} {s['median']:10.1f} {s['p99']:10.1f} {s['separate']['median']:12.1f} "
-                         f"{s.get('speedup_vs_cvxpy', float('nan')):10.1f}")
+                         f"{s.get('speedup_vs_cvxpy', float('nan')):10.1f} {s.get('solve_only_median', float('nan')):8.1f}"
+                         f" {s.get('step_over_solve', float('nan')):10.2f}")
+    lines += ["", "block step_values against its reference kernel (orchestration.campaigns.kernels), us per step"]
+    for name, k in res["kernels"].items():
+        lines.append(f"  {name:10s} {k['step_values_us']:7.2f} / {k['kernel_us']:7.2f} = {k['ratio']:.2f}"
+                     f"{'' if k['bit_identical'] else '  (NOT bit-identical)'}")
     p = res["paper"]
     lines += ["", f"paper scenario ({p['simulated_s']:g} s simulated): fmpy {p['fmpy_wall_s']:.2f} s, direct "
               f"{p['direct_wall_s']:.2f} s, ratio {p['ratio']:.2f}, real-time factor {p['rtf']:.1f} (direct "
@@ -418,11 +471,15 @@ def format_table(res: dict) -> str:
               "  where the time goes: " + ", ".join(f"{k} {v:.2f} s" for k, v in p["profile_s"].items()),
               f"  FMI overhead: {res['fmi_overhead_us_per_component_step']:.2f} us per component step "
               f"({p['component_steps']} component steps; stepping loops fmpy {p['fmpy_loop_s']:.3f} s, direct "
-              f"{p['direct_loop_s']:.3f} s)", "",
-              "followers (formation, h = 0.01 s): n -> real-time factor of the stepping loop, fmpy / direct"]
+              f"{p['direct_loop_s']:.3f} s)",
+              f"  loop bookkeeping (monitor, record, metrics, progress, interruption): {p['bookkeeping_s']:.3f} s, "
+              f"{100 * p['bookkeeping_share']:.1f} % of the fmpy stepping loop", "",
+              "followers (formation, h = 0.01 s): n -> real-time factor of the stepping loop, fmpy / direct / fmpy in "
+              f"{SPLIT_PROCESSES} processes"]
     for n, s in res["followers"].items():
-        lines.append(f"  {n:>3s}: {s['rtf']['fmpy']:8.2f} / {s['rtf']['direct']:8.2f}   (setup {s['setup_s']['fmpy']:.1f} s"
-                     f" / {s['setup_s']['direct']:.1f} s)")
+        split_rtf = s["rtf"].get(f"fmpy_{SPLIT_PROCESSES}proc", float("nan"))
+        lines.append(f"  {n:>3s}: {s['rtf']['fmpy']:8.2f} / {s['rtf']['direct']:8.2f} / {split_rtf:8.2f}   (setup "
+                     f"{s['setup_s']['fmpy']:.1f} s / {s['setup_s']['direct']:.1f} s)")
     lines += ["", "scaling (formation, FMU engine): n -> wall per simulated second"]
     for n, s in res["scaling"].items():
         lines.append(f"  {n:>3s}: {s['wall_per_sim_s']:.4f} s/s")

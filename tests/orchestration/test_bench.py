@@ -27,6 +27,16 @@ def test_bench_quick_writes_the_documented_keys(tmp_path, fmu_paths):
     for n in ("1", "8"):  # --quick: n = 1 and 8 (the full run: 1, 8, 32, 64, 128)
         for engine in ("fmpy", "direct"):
             assert res["followers"][n]["rtf"][engine] > 0
+    assert res["followers"]["8"]["rtf"]["fmpy_2proc"] > 0  # (n >= 2: the followers over two processes)
+    for backend in ("osqp", "daqp"):  # the solver's own call, measured in the same steps
+        entry = res["mpc_step_us"][backend]["1"]
+        assert 0 < entry["solve_only_median"] < entry["median"]
+        assert entry["step_over_solve"] == entry["median"] / entry["solve_only_median"]
+    assert 0 < res["paper"]["bookkeeping_share"] < 1 and res["paper"]["bookkeeping_s"] > 0
+    assert all(k["bit_identical"] and k["ratio"] > 0 for k in res["kernels"].values())
+    m = res["machine"]
+    assert m["cpu"] and m["calibration_s"] > 0 and m["mpc_condensing"] == "compiled"
+    assert "calibration loop" in proc.stdout and "bookkeeping" in proc.stdout
 
 
 def test_the_reference_kernels_compute_the_blocks_numbers_bit_for_bit():
