@@ -65,13 +65,16 @@ class ESO:
         """``M^-1 sat(tau)`` of (32) for the commanded torque ``tau`` (saturated here)."""
         return matvec4(self._M_inv, saturate(tau, self.robot.tau_max))
 
-    def derivative(self, w_hat: Vec, f_hat: Vec, w: Vec, drive: Vec) -> tuple[Vec, Vec]:
-        """Right-hand side of (32) for ``(w_hat, f_hat)``; ``drive`` is :meth:`drive` of the held torque."""
+    def euler_step(self, w_hat: Vec, f_hat: Vec, w: Vec, drive: Vec, h: float) -> tuple[Vec, Vec]:
+        """``(w_hat, f_hat)`` after one forward-Euler step ``h`` of (32) (the same operations as
+        ``x + h * derivative``, in one pass)."""
         kz1, kz2 = self.params.kz1, self.params.kz2
-        w_err = [a - b for a, b in zip(w, w_hat)]
-        friction = matvec4(self._M_inv_H, w_hat)
-        w_hat_dot = [-h + f + d + kz1 * e for h, f, d, e in zip(friction, f_hat, drive, w_err)]
-        return w_hat_dot, [kz2 * e for e in w_err]
+        w_new, f_new = [], []
+        for fr, f, d, wi, x in zip(matvec4(self._M_inv_H, w_hat), f_hat, drive, w, w_hat):
+            e = wi - x  # the speed error w - w_hat
+            w_new.append(x + h * (-fr + f + d + kz1 * e))
+            f_new.append(f + h * (kz2 * e))
+        return w_new, f_new
 
 
 class ControlLaw:
@@ -120,13 +123,15 @@ class ESOASMC(ControlLaw):
 
     def command(self, state, e1, e2, w_d_dot):
         K1, chi = self.params.asmc.K1, self.params.asmc.chi
-        s = [a + K1 * b for a, b in zip(e1, e2)]  # (38)
         f_hat = state[4:8]
-        a, s_delta = [], []
-        for e, si, wdd, k2, k3, fh in zip(e1, s, w_d_dot, state[8:12], state[12:16], f_hat):
-            sat_s = min(max(si / chi, -1.0), 1.0)  # sat(s_i / chi) (39)
+        a, s, s_delta = [], [], []
+        for e, i, wdd, k2, k3, fh in zip(e1, e2, w_d_dot, state[8:12], state[12:16], f_hat):
+            si = e + K1 * i  # (38)
+            sat_s = si / chi  # sat(s_i / chi) (39)
+            sat_s = 1.0 if sat_s > 1.0 else -1.0 if sat_s < -1.0 else sat_s
             sd = si - chi * sat_s  # s_delta
             a.append(K1 * e + wdd + k2 * sat_s + k3 * sd - fh)  # (42)
+            s.append(si)
             s_delta.append(sd)
         return a, s, f_hat, s_delta
 
@@ -135,12 +140,13 @@ class ESOASMC(ControlLaw):
 
     def advance(self, state, s_delta, s, w, held, dt):
         g = self.params.asmc
-        w_hat, f_hat = state[0:4], state[4:8]
-        w_hat_dot, f_hat_dot = self.eso.derivative(w_hat, f_hat, w, held)
+        w_hat, f_hat = self.eso.euler_step(state[0:4], state[4:8], w, held, dt)
         rate2, rate3 = dt * g.upsilon, dt * g.zeta
-        return (*[x + dt * d for x, d in zip(w_hat, w_hat_dot)], *[x + dt * d for x, d in zip(f_hat, f_hat_dot)],
-                *[k + rate2 * abs(sd) for k, sd in zip(state[8:12], s_delta)],  # (40)
-                *[k + rate3 * sd**2 for k, sd in zip(state[12:16], s_delta)])
+        k2, k3 = [], []
+        for a, b, sd in zip(state[8:12], state[12:16], s_delta):  # (40)
+            k2.append(a + rate2 * abs(sd))
+            k3.append(b + rate3 * sd**2)
+        return (*w_hat, *f_hat, *k2, *k3)
 
 
 class SMC(ControlLaw):
@@ -228,12 +234,13 @@ class WheelController(Block):
         return dict.fromkeys(self.outputs, 0.0)
 
     def update(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
-        w_d, w_d_dot, w = u[0:4], u[4:8], u[8:12]
-        e1 = [a - b for a, b in zip(w_d, w)]  # (37)
+        w = u[8:12]
+        e1 = [a - b for a, b in zip(u[0:4], w)]  # (37)
         e2, law_state = state[0:4], state[4:]
-        a, s, f_hat, aux = self.law.command(law_state, e1, e2, w_d_dot)
-        lam = self._lam
-        tau = [ma + lam * wi for ma, wi in zip(matvec4(self._M, a), w)]  # tau = M_n a + H_n w
+        a, s, f_hat, aux = self.law.command(law_state, e1, e2, u[4:8])
+        lam, (a1, a2, a3, a4) = self._lam, a
+        tau = [m1 * a1 + m2 * a2 + m3 * a3 + m4 * a4 + lam * wi  # tau = M_n a + H_n w
+               for (m1, m2, m3, m4), wi in zip(self._M, w)]
         values = [*tau, *f_hat, *s, *e1, *e2]  # in the order of self.outputs
         # the command holds over dt; the observer and the integrals advance in n equal forward-Euler sub-steps
         n = self._substeps(dt) if dt > self.params.max_substep else 1

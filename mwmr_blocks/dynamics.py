@@ -62,8 +62,10 @@ def matvec4(m: Matrix, v: Sequence[float]) -> list[float]:
 
 
 def saturate(tau: Sequence[float], tau_max: float) -> list[float]:
-    """sat(tau) of Eq. (30): each torque clipped to ``[-tau_max, tau_max]``."""
-    return [min(max(x, -tau_max), tau_max) for x in tau]
+    """sat(tau) of Eq. (30): each torque clipped to ``[-tau_max, tau_max]`` (the value of
+    ``min(max(x, -tau_max), tau_max)``, without its two calls)."""
+    low = -tau_max
+    return [tau_max if x > tau_max else low if x < low else x for x in tau]
 
 
 class Disturbance:

@@ -40,7 +40,7 @@ def plant_kernel(block):
 
     def step(t, z, u, dt):
         x, y, th, w1, w2, w3, w4 = z[:7]
-        t1, t2, t3, t4 = (min(max(v, -tmax), tmax) for v in u)
+        t1, t2, t3, t4 = [tmax if v > tmax else -tmax if v < -tmax else v for v in u]
         d1 = m11 * t1 + m12 * t2 + m13 * t3 + m14 * t4
         d2 = m21 * t1 + m22 * t2 + m23 * t3 + m24 * t4
         d3 = m31 * t1 + m32 * t2 + m33 * t3 + m34 * t4
@@ -112,25 +112,32 @@ def eso_asmc_kernel(block):
         return [a * v1 + b * v2 + c * v3 + d * v4 for a, b, c, d in m]
 
     def step(t, z, u, dt):
-        wd, wdd, w = u[0:4], u[4:8], u[8:12]
-        e2, w_hat, f_hat, k2, k3 = z[0:4], z[4:8], z[8:12], z[12:16], z[16:20]
-        e1 = [a - b for a, b in zip(wd, w)]
-        s = [a + K1 * b for a, b in zip(e1, e2)]
-        acc, sd = [], []
-        for ei, si, wddi, k2i, k3i, fh in zip(e1, s, wdd, k2, k3, f_hat):
-            sat_s = min(max(si / chi, -1.0), 1.0)
+        w = u[8:12]
+        f_hat = z[8:12]
+        e1, s, acc, sd, e2n, k2n, k3n = [], [], [], [], [], [], []
+        r2, r3 = dt * ups, dt * zeta
+        for wd, wdd, wi, e2, fh, k2, k3 in zip(u[0:4], u[4:8], w, z[0:4], f_hat, z[12:16], z[16:20]):
+            e = wd - wi
+            si = e + K1 * e2
+            sat_s = si / chi
+            sat_s = 1.0 if sat_s > 1.0 else -1.0 if sat_s < -1.0 else sat_s
             d = si - chi * sat_s
-            acc.append(K1 * ei + wddi + k2i * sat_s + k3i * d - fh)
+            acc.append(K1 * e + wdd + k2 * sat_s + k3 * d - fh)
+            e1.append(e)
+            s.append(si)
             sd.append(d)
-        tau = [ma + lam * wi for ma, wi in zip(mv(M, *acc), w)]
-        drive = mv(Mi, *(min(max(x, -tmax), tmax) for x in tau))
-        err = [a - b for a, b in zip(w, w_hat)]
-        fr = mv(MiH, *w_hat)
-        new = (*(b + dt * a for a, b in zip(e1, e2)),
-               *(x + dt * (-h + f + d + kz1 * er) for x, h, f, d, er in zip(w_hat, fr, f_hat, drive, err)),
-               *(x + dt * (kz2 * er) for x, er in zip(f_hat, err)),
-               *(k + dt * ups * abs(d) for k, d in zip(k2, sd)),
-               *(k + dt * zeta * d**2 for k, d in zip(k3, sd)))
-        return new, [*tau, *f_hat, *s, *e1, *e2]
+            e2n.append(e2 + dt * e)
+            k2n.append(k2 + r2 * abs(d))
+            k3n.append(k3 + r3 * d**2)
+        a1, a2, a3, a4 = acc
+        tau = [m1 * a1 + m2 * a2 + m3 * a3 + m4 * a4 + lam * wi for (m1, m2, m3, m4), wi in zip(M, w)]
+        drive = mv(Mi, *[tmax if x > tmax else -tmax if x < -tmax else x for x in tau])
+        w_hat = z[4:8]
+        wn, fn = [], []
+        for x, f, h, dr, wi in zip(w_hat, f_hat, mv(MiH, *w_hat), drive, w):
+            er = wi - x
+            wn.append(x + dt * (-h + f + dr + kz1 * er))
+            fn.append(f + dt * (kz2 * er))
+        return (*e2n, *wn, *fn, *k2n, *k3n), [*tau, *f_hat, *s, *e1, *z[0:4]]
 
     return (0.0, 0.0, 0.0, 0.0, *map(float, par.w_hat0), 0.0, 0.0, 0.0, 0.0, *[g.k2_0] * 4, *[g.k3_0] * 4), step
