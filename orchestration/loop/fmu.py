@@ -282,6 +282,11 @@ class FMUComponent:
         self._out_val = (fmi2Real * max(self._n_out, 1))()
         self._out_np = np.ctypeslib.as_array(self._out_val)[: self._n_out]
 
+    def input_buffer(self) -> np.ndarray | None:
+        """The bound input buffer (:meth:`bind_step`) that :meth:`step` hands to fmi2SetReal; an engine may write
+        the inputs into it and pass it as ``inputs``; None before binding or without inputs."""
+        return self._in_np if getattr(self, "_n_in", 0) else None
+
     def _status(self, call: str, status: int, seen: int) -> None:
         if status > 1:  # worse than fmi2Warning
             raise ComponentError(self.name, call, self.time, status_name(status), self.messages)
@@ -296,7 +301,8 @@ class FMUComponent:
         self.time = t
         seen = self._n_logged
         if self._n_in:
-            self._in_np[:] = inputs
+            if inputs is not self._in_np:  # (the engine may have gathered them into the buffer itself)
+                self._in_np[:] = inputs
             status = self._f_set(c, self._in_vr, self._n_in_c, self._in_val)
             if status > 1:
                 self._status("fmi2SetReal", status, seen)

@@ -39,6 +39,11 @@ class Runtime:
     def close(self) -> None:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def input_buffer(self) -> np.ndarray | None:
+        """After ``initialize``: an array of the inputs' length that ``step`` reads its inputs from when it is given
+        this very array (the FMU's bound input buffer), or None."""
+        return None
+
     def note(self, t: float, text: str) -> None:
         """Keep ``text``, reported while stepping at ``t`` (see ``notes``)."""
         self.n_notes += 1
@@ -96,8 +101,14 @@ class ComponentEngine(Engine):
 
     def start(self) -> np.ndarray:
         t0 = self.system.start_time
-        for rt, sl in zip(self.runtimes, self.slices):
+        for i, (rt, sl) in enumerate(zip(self.runtimes, self.slices)):
             self.values[sl] = rt.initialize(t0)
+            buffer = rt.input_buffer()
+            if buffer is not None:  # the engine gathers the inputs into the runtime's own buffer: one copy less
+                buffer[:] = self.inputs[i]  # (the constant inputs)
+                self.inputs[i] = buffer
+                r, step, sl_, _, dst, src = self._plan[i]
+                self._plan[i] = (r, step, sl_, buffer, dst, src)
         return self.values
 
     def advance(self, k: int) -> np.ndarray:

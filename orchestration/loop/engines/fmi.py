@@ -35,6 +35,9 @@ class FMPyRuntime(Runtime):
         self.parameters = dict(component.parameters)
         self.initialized = False
 
+    def input_buffer(self) -> np.ndarray | None:
+        return self.c.input_buffer() if self.initialized else None
+
     def _failure(self, call: str, exc: Exception) -> StepFailure:
         if isinstance(exc, ComponentError):
             return StepFailure(self.name, exc.call, exc.time, f"status {exc.status}"
