@@ -177,13 +177,13 @@ class Sampler(Block):
 
     def initial_state(self) -> State:
         state = self.initial_sampler_state()
-        state["held"] = np.zeros(len(self.outputs))
+        state["held"] = (0.0,) * len(self.outputs)  # (tuples and floats; a state restored from JSON holds arrays)
         if self.period is not None:
-            state["countdown"] = np.array(0.0)
+            state["countdown"] = 0.0
         return state
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
-        return dict(zip(self.outputs, state["held"].tolist()))
+        return dict(zip(self.outputs, map(float, state["held"])))
 
     def check_step(self, dt: float) -> None:
         """``dt`` must divide the sampling period (Ts / dt a whole number)."""
@@ -198,10 +198,10 @@ class Sampler(Block):
         if self.period is None:
             new, values, note = self.sample(t, state, u, dt)
         else:
-            r = round(self.period / dt)  # a whole number (check_step)
             if state["countdown"] > 0:  # between two samples: hold
-                return {**state, "countdown": np.array(float(state["countdown"]) - 1.0)}, state["held"].tolist(), None
+                return ({**state, "countdown": float(state["countdown"]) - 1.0}, [float(v) for v in state["held"]],
+                        None)
             new, values, note = self.sample(t, state, u, dt)
-            new["countdown"] = np.array(float(r - 1))
-        new["held"] = np.array(values, dtype=float)
+            new["countdown"] = float(round(self.period / dt) - 1)  # (a whole number: check_step)
+        new["held"] = tuple(values)
         return new, values, note

@@ -9,7 +9,7 @@ import numpy as np
 
 from .block import Sampler, State, StepOut, names
 from .dynamics import matvec3, rows
-from .formation import NX, discrete_model, discretize, relative_state, stacked_linear_model
+from .formation import NX, discrete_model, discretize, relative_position, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
 from .params import MPCParams, RobotParams
 from .qp import MPCProblem, QPBackend, QPResult, Repeated, backend_options, make_backend
@@ -98,37 +98,39 @@ class FormationMPC(Sampler):
                                   primal, dual)
 
     def initial_sampler_state(self) -> State:
+        # u(k-1), w_d(k-1) as tuples of floats and the flag as a float (a restored state holds arrays: both work);
+        # the warm start as the solver's arrays
         return {
-            "u_prev": np.zeros(3),
-            "w_d_prev": np.zeros(4),
-            "has_prev": np.array(0.0),
+            "u_prev": (0.0, 0.0, 0.0),
+            "w_d_prev": (0.0, 0.0, 0.0, 0.0),
+            "has_prev": 0.0,
             "primal": np.zeros(0),
             "dual": np.zeros(0),
         }
 
     def sample(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         leader_pose, v_l, follower_pose = u[0:3], u[3:6], u[6:9]
-        x = relative_state(leader_pose, follower_pose)  # (14)
-        u_prev = state["u_prev"]
+        x = relative_position(leader_pose, follower_pose)  # (14), floats
+        u_prev = [float(v) for v in state["u_prev"]]
         result = self.solve_qp(x, u_prev, v_l, state["primal"], state["dual"])
         du = result.du[:3].tolist()
-        u_k = [a + b for a, b in zip(u_prev.tolist(), du)]
+        u_k = [a + b for a, b in zip(u_prev, du)]
         w_d = matvec3(self._J_pinv, [a + b for a, b in zip(v_l, u_k)])
-        w_d_dot = self._wd_dot(w_d, state, v_l)
-        values = [*w_d, *w_d_dot, *u_k, *du, *x.tolist(),
+        w_d_dot = self._wd_dot(w_d, state, v_l, u_prev)
+        values = [*w_d, *w_d_dot, *u_k, *du, *x,
                   float(result.status), float(result.iterations), float(result.solve_time)]
         # a failed solve does not seed the next warm start
         new = {
-            "u_prev": np.array(u_k),
-            "w_d_prev": np.array(w_d),
-            "has_prev": np.array(1.0),
+            "u_prev": tuple(u_k),
+            "w_d_prev": tuple(w_d),
+            "has_prev": 1.0,
             "primal": result.primal if result.ok else np.zeros(0),
             "dual": result.dual if result.ok else np.zeros(0),
         }
         note = None if result.ok else f"QP failed at t = {t!r} ({result.status_text}); fallback du = 0 (u(k-1) held)"
         return new, values, note
 
-    def _wd_dot(self, w_d: list[float], state: State, v_l: Sequence[float]) -> list[float]:
+    def _wd_dot(self, w_d: list[float], state: State, v_l: Sequence[float], u_prev: list[float]) -> list[float]:
         """The desired wheel acceleration held over the coming period (PAPER.md section 3, adopted).
 
         ``backward``: ``(w_d(k) - w_d(k-1)) / Ts``.  At the first sample ``w_d(-1)`` is the one the increment
@@ -138,12 +140,13 @@ class FormationMPC(Sampler):
         if p.wd_dot == "zero":
             return [0.0] * 4
         if state["has_prev"] > 0:
-            w_d_prev = state["w_d_prev"].tolist()
+            w_d_prev = state["w_d_prev"]
         elif p.wd_dot_first == "backward":
-            w_d_prev = matvec3(self._J_pinv, [a + b for a, b in zip(v_l, state["u_prev"].tolist())])
+            w_d_prev = matvec3(self._J_pinv, [a + b for a, b in zip(v_l, u_prev)])
         else:
             return [0.0] * 4
-        return [(a - b) / p.Ts for a, b in zip(w_d, w_d_prev)]
+        Ts = p.Ts
+        return [(a - float(b)) / Ts for a, b in zip(w_d, w_d_prev)]
 
 
 class StackedFormationMPC:
