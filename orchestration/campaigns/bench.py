@@ -234,12 +234,12 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
                 if engine == "direct":
                     # the MPC's value of sample k is recorded one MPC step later: rows ratio, 2 ratio, ...
                     qp_time = float(np.sum(r["mpc1.qp_solve_time"][ratio::ratio]))
+        bookkeeping = bookkeeping_replay(system, last_fmpy, archives)
     finally:
         for a in archives.values():
             a.cleanup()
     fmpy_wall, direct_wall = float(np.median(walls["fmpy"])), float(np.median(walls["direct"]))
     sim = system.stop_time - system.start_time
-    bookkeeping = bookkeeping_replay(system, last_fmpy)
     return {
         "bookkeeping_s": bookkeeping,
         "bookkeeping_share": bookkeeping / float(np.median(loops["fmpy"])),
@@ -263,7 +263,7 @@ def bench_paper(stop_time: float | None = None, fmu_dir=None, repeats: int = 1) 
     }
 
 
-def bookkeeping_replay(system, result) -> float:
+def bookkeeping_replay(system, result, archives=None) -> float:
     """Seconds the master loop's bookkeeping takes over a run, measured apart: the calls the loop makes besides
     the engine's step at every communication point (the interruption check, the record with its metrics
     accumulator, the divergence monitor, the progress bar, :func:`orchestration.loop.master.run`) replayed, with
@@ -280,7 +280,16 @@ def bookkeeping_replay(system, result) -> float:
     columns = list(result.columns)
     acc = MetricsAccumulator(result.system, columns, parameters)
     record = Record(columns, accumulator=acc)
-    monitor = Monitor(result.system, columns, result.system.divergence)
+    # the monitor as the run's engine sets it up (the columns it checks for finiteness at every point)
+    from orchestration.loop.engines import make_engine
+
+    engine = make_engine(result.engine, system, archives=archives if result.engine == "fmpy" else None)
+    try:
+        engine.open()
+        finite_idx, alarm = getattr(engine, "finite_idx", None), getattr(engine, "alarm", None)
+    finally:
+        engine.close()
+    monitor = Monitor(result.system, columns, result.system.divergence, finite_idx, alarm)
     t0, h, n = system.start_time, system.step, len(rows) - 1
     record.append(t0, rows[0].copy())
     monitor.start(t0, rows[0])

@@ -37,7 +37,13 @@ def check_every(h: float) -> int:
 class Monitor:
     """Checks the vector of recorded values (``columns`` order) at each communication point."""
 
-    def __init__(self, system, columns: list[str], bounds: Bounds | None = None):
+    def __init__(self, system, columns: list[str], bounds: Bounds | None = None, finite_idx: np.ndarray | None = None,
+                 alarm: list | None = None):
+        """``finite_idx``: the columns to check for finiteness at every communication point (None: all; the others
+        are checked by their components, which raise ``alarm[0]`` when a step's outputs are not finite: then all
+        are checked)."""
+        self.finite_idx = finite_idx
+        self.alarm = alarm if alarm is not None else [False]
         self.bounds = bounds or Bounds()
         self.every = check_every(system.step)
         self.columns = columns
@@ -83,7 +89,11 @@ class Monitor:
         """Raise :class:`Diverged` if a bound is passed at communication point ``k`` (time ``t``)."""
         # every value finite: so is their sum, unless a value is not (or the sum overflows, for values near 1e308:
         # then the exact check decides); one reduction instead of isfinite's array and its all()
-        if not math.isfinite(values.sum()):
+        idx = self.finite_idx
+        if idx is None:
+            if not math.isfinite(values.sum()):
+                self.check_finite(t, values)
+        elif self.alarm[0] or (len(idx) and not math.isfinite(values.take(idx).sum())):
             self.check_finite(t, values)
         if k % self.every:
             return

@@ -115,6 +115,21 @@ class FMUArchive:
                                   f"it rebuilt, or rebuild with 'mwmr build-fmus --out {self.path.parent}'") from None
         self.variables = {v.name: v for v in self.md.modelVariables}
         self._check_binary()
+        self.checks_outputs = self._native_layer()
+
+    def _native_layer(self) -> bool:
+        """Whether the FMU runs this project's native FMI layer (its build record says so): that layer refuses a
+        step whose Real outputs are not all finite (fmi2Error), so that every value it hands on after an accepted
+        step is finite (the master's per-step finiteness check can leave its columns out)."""
+        import json
+
+        from fmus.build import BUILD_INFO
+
+        try:
+            info = json.loads((Path(self.unzip_dir) / BUILD_INFO).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return isinstance(info, dict) and bool(info.get("native_layer"))
 
     #: What a shared library for this platform starts with (ELF).
     _BINARY_MAGIC = b"\x7fELF"

@@ -112,7 +112,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         run_system, columns = engine.system, engine.columns
         acc = MetricsAccumulator(run_system, columns, parameters)
         record = Record(columns, every=output_every, csv_path=csv_path, accumulator=acc, keep_every=keep_every)
-        monitor = Monitor(run_system, columns, run_system.divergence)
+        monitor = Monitor(run_system, columns, run_system.divergence, getattr(engine, "finite_idx", None),
+                          getattr(engine, "alarm", None))
         initial = engine.start()
         early: list[np.ndarray] = []  # rows of the steps before the initial values are known (libcosim)
         try:

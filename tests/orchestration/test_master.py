@@ -78,6 +78,54 @@ def test_non_finite_signal_is_a_divergence_with_a_name(archives):
         assert len(r.data) == 2 and np.all(np.isfinite(r.data[:, 0]))
 
 
+def test_the_loop_leaves_the_finiteness_of_checked_outputs_to_their_fmus(archives, tmp_path):
+    """Our FMUs refuse a step whose outputs are not finite (the native layer): the loop's per-step check leaves their
+    columns out, and checks all of them when one raises the alarm (the test above: such a step still ends the run
+    diverged, naming the signal).  An FMU without that layer (no build record) has its columns checked; the direct
+    engine's blocks all."""
+    import shutil
+    import zipfile
+
+    from fmus.build import BUILD_INFO
+    from orchestration.loop.divergence import Diverged, Monitor
+    from orchestration.loop.engines import make_engine
+    from orchestration.loop.fmu import FMUArchive
+
+    system = paper()
+    for name, expected in (("fmpy", 0), ("direct", None)):
+        engine = make_engine(name, system, archives=archives if name == "fmpy" else None)
+        engine.open()
+        try:
+            idx = engine.finite_idx
+            assert (idx is None) if expected is None else (len(idx) == expected), (name, idx)
+        finally:
+            engine.close()
+    # an FMU without the build record: not known to check its outputs
+    plain = tmp_path / "MecanumPlant.fmu"
+    with zipfile.ZipFile(archives["MecanumPlant"].path) as src, zipfile.ZipFile(plain, "w") as dst:
+        for item in src.infolist():
+            if item.filename != BUILD_INFO:
+                dst.writestr(item, src.read(item.filename))
+    archive = FMUArchive(plain)
+    try:
+        assert archive.checks_outputs is False and archives["MecanumPlant"].checks_outputs is True
+    finally:
+        archive.cleanup()
+        shutil.rmtree(tmp_path, ignore_errors=True)
+    # the monitor's contract: only finite_idx every point, everything when the alarm is up
+    columns = [f"c{i}" for i in range(6)]
+    values = np.array([0.0, 1.0, 2.0, 3.0, 4.0, np.nan])
+    alarm = [False]
+    monitor = Monitor(system, columns, finite_idx=np.array([0, 1]), alarm=alarm)
+    monitor.check(1, 0.01, values)  # column 5 is its component's to check
+    alarm[0] = True
+    with pytest.raises(Diverged, match="c5"):
+        monitor.check(2, 0.02, values)
+    alarm[0] = False
+    with pytest.raises(Diverged, match="c1"):
+        monitor.check(3, 0.03, np.array([0.0, np.inf, 2.0, 3.0, 4.0, 5.0]))
+
+
 def test_unstable_loop_ends_diverged_not_ok(archives):
     """True Iz and Iw 3x nominal: the loop is unstable (commanded torques ~1e8 N m, formation error of metres);
     the run stops with status diverged, naming the bound."""

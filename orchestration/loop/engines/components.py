@@ -23,6 +23,10 @@ class Runtime:
     name: str
     inputs: list[str]
     outputs: list[str]
+    #: the outputs of an accepted step are always finite (the component checks them itself); a step whose outputs
+    #: are not is then reported by setting ``alarm[0]`` (the engine's, shared), so that the loop checks them all
+    outputs_checked: bool = False
+    alarm: list | None = None
 
     def __init__(self):
         #: what the component reported while stepping (a failed QP's reason, say): the first :data:`MAX_NOTES`
@@ -92,6 +96,13 @@ class ComponentEngine(Engine):
                 vec[rt.inputs.index(name)] = value
             self.inputs.append(vec)
         self.values = np.empty(len(self.columns))
+        # the columns the loop checks for finiteness at every communication point: those of the components that do
+        # not check their own outputs (a component that does raises the shared alarm when a step's are not)
+        self.alarm = [False]
+        for rt in rts:
+            rt.alarm = self.alarm
+        unchecked = [j for rt, sl in zip(rts, self.slices) if not rt.outputs_checked for j in range(sl.start, sl.stop)]
+        self.finite_idx = None if len(unchecked) == len(self.columns) else np.array(unchecked, dtype=int)  # None: all
         self.jacobi = system.coupling in ("jacobi", "jacobi-early")
         self.early = system.coupling == "jacobi-early"
         self.pending: list = [None] * len(rts)

@@ -34,6 +34,7 @@ class FMPyRuntime(Runtime):
         self.order = None if np.array_equal(order, np.arange(len(order))) else order
         self.parameters = dict(component.parameters)
         self.initialized = False
+        self.outputs_checked = archive.checks_outputs
 
     def input_buffer(self) -> np.ndarray | None:
         return self.c.input_buffer() if self.initialized else None
@@ -75,6 +76,8 @@ class FMPyRuntime(Runtime):
             out = self.c.diagnostic_outputs() if exc.call == "fmi2DoStep" else None
             if out is None or np.all(np.isfinite(out)):
                 raise self._failure("fmi2DoStep", exc) from None
+            if self.alarm is not None:
+                self.alarm[0] = True  # the loop checks every column of this communication point
         return out if self.order is None else out[self.order]
 
     def _note(self, t: float, seen: int) -> None:
