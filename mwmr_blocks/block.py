@@ -13,9 +13,10 @@ calls the block's ``update``; ``step`` is its by-name form (dicts of flat scalar
 a diagnostic for the host (why a QP failed, say), which comes back from the step, never from an attribute.
 ``state`` holds *all* memory of the block, so that saving and restoring it reproduces a run bit for bit: a
 flat tuple of floats for the blocks with a fixed layout (leader, plant, wheel controller: ``state_layout``
-names its parts, :meth:`Block.state_dict` shows it by name), a dict of numpy arrays for the MPC (its warm start
-has a variable length).  No block keeps mutable memory outside its state (solver objects are caches
-whose answer depends only on their arguments).  No output depends on the inputs of the same instant
+names its parts, :meth:`Block.state_dict` shows it by name), a dict for the MPC (tuples and floats, and the
+warm start's arrays, which have a variable length; restored from JSON every entry is an array, which the MPC
+reads alike).  No block keeps mutable memory outside its state (solver objects are caches whose answer depends
+only on their arguments; so is the last step size a block accepted).  No output depends on the inputs of the same instant
 (samplers hold what they computed from the inputs at ``t``), so coupled blocks never form an algebraic loop.
 
 The arithmetic inside ``update`` is plain Python floats (the blocks work on 3- and 4-vectors, where numpy's
@@ -29,7 +30,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-#: A block's state: a flat tuple of floats (a fixed layout, ``Block.state_layout``) or a dict of numpy arrays.
+#: A block's state: a flat tuple of floats (a fixed layout, ``Block.state_layout``) or a dict (the MPC's).
 State = "tuple[float, ...] | dict[str, np.ndarray]"
 #: What ``update`` returns: the new state, the outputs in block order, a note for the host (or None).
 StepOut = tuple[State, Sequence[float], "str | None"]
