@@ -96,11 +96,10 @@ def test_a_split_run_computes_the_one_process_run_bit_for_bit(engine, coupling, 
     assert two.loop_time > 0
 
 
-def test_a_divergence_in_one_worker_ends_the_split_run_as_it_ends_one_process(fmu_paths):
+def test_a_divergence_in_one_worker_ends_the_split_run_as_it_ends_one_process():
     """Follower 3's plant with a torque limit so low that its commanded torque stays above the divergence bound: the
     run diverges there; split, the other worker is stopped, and status, time, quantity and rows are the
     one-process run's."""
-    fmu_dir = next(iter(fmu_paths.values())).parent
     base = formation(3).with_overrides(stop_time=6.0)
     weak = base.with_component(base.component("plant3").with_params("robot", tau_max=1.0))
     one = run(weak, engine="direct", progress=False)
