@@ -278,34 +278,17 @@ def run_split(system: System, processes: int, engine: str = "fmpy", fmu_dir=None
                                        "keep_every": keep_every, "zero_initial_inputs": zero_initial_inputs,
                                        "workdir": workdir}))
         pending = list(workers)
+        keyboard = None
         while pending:
-            signum = interrupt.pending()
+            signum = interrupt.pending() or keyboard
             if signum is not None and not forwarded:  # pass a SIGINT/SIGTERM on (a terminal's reached them too)
                 forwarded = True
                 for w in workers:
                     w.signal(signum)
-            for w in list(pending):
-                if w.finished():
-                    pending.remove(w)
-                    status = w.payload.get("status")
-                    if status is None and not forwarded:  # no result (the worker died): stop the others now
-                        forwarded = True
-                        for other in workers:
-                            other.signal(signal.SIGINT)
-                    elif status is not None and status.status in ("failed", "diverged"):
-                        # the run ends there: the others stop before the same step (their rows and metrics then
-                        # end where the one-process run's do)
-                        for other in workers:
-                            other.stop_before(status.steps_done)
-            done = min(w.done for w in workers)
-            if done > bar.done:
-                bar.update(done - bar.done)
-            if pending:
-                time.sleep(POLL_S)
-    except BaseException:  # (a KeyboardInterrupt outside stop_on_signals): the workers are stopped, then it goes on
-        for w in workers:
-            w.signal(signal.SIGINT)
-        raise
+            try:
+                forwarded = _poll(workers, pending, bar, forwarded)
+            except KeyboardInterrupt:  # outside stop_on_signals (the API): the workers end interrupted, as one run
+                keyboard, forwarded = signal.SIGINT, False
     finally:
         bar.close()
         for w in workers:
@@ -316,6 +299,32 @@ def run_split(system: System, processes: int, engine: str = "fmpy", fmu_dir=None
         for f in part_csv:
             if f is not None and f.exists():
                 f.unlink()
+
+
+def _poll(workers, pending, bar, forwarded: bool) -> bool:
+    """One look at the workers: take the results that came (a failure or divergence stops the others before the
+    same step; a worker that died stops them at once), show the slowest worker's progress, then wait a moment.
+    Returns whether the others have been signalled."""
+    for w in list(pending):
+        if not w.finished():
+            continue
+        pending.remove(w)
+        status = w.payload.get("status")
+        if status is None and not forwarded:  # no result (the worker died): stop the others now
+            forwarded = True
+            for other in workers:
+                other.signal(signal.SIGINT)
+        elif status is not None and status.status in ("failed", "diverged"):
+            # the run ends there: the others stop before the same step (their rows and metrics then end where the
+            # one-process run's do)
+            for other in workers:
+                other.stop_before(status.steps_done)
+    done = min(w.done for w in workers)
+    if done > bar.done:
+        bar.update(done - bar.done)
+    if pending:
+        time.sleep(POLL_S)
+    return forwarded
 
 
 def part_names(part: System) -> str:
@@ -378,12 +387,13 @@ def _status(system, payloads) -> tuple[RunStatus, list[str]]:
     notes = []
     if bad:
         s = min(bad, key=lambda s: (s.time if s.time is not None else -1.0))
-        if any(x.steps_done > s.steps_done for x in statuses):
-            notes.append(f"the run was split over {len(payloads)} processes: the other workers were stopped after "
-                         f"it {s.status} at t = {s.time!r} s; their rows are cut there, their followers' metrics "
-                         f"may include a few more steps")
     else:
         s = next((x for x in statuses if x.status == "interrupted"), statuses[0])
+    ahead = [w + 1 for w, x in enumerate(statuses) if x.steps_done > done]
+    if ahead:  # (a worker that was past the step where the run ended when it was stopped)
+        notes.append(f"the run was split over {len(payloads)} processes and ended at step {done}; worker(s) "
+                     f"{', '.join(map(str, ahead))} had gone further: their rows are cut there, but their followers' "
+                     f"metrics include the steps after it")
     return dataclasses.replace(s, steps_done=done, steps_planned=system.n_steps), notes
 
 

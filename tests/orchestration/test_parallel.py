@@ -215,3 +215,21 @@ def test_a_script_without_a_main_guard_runs_a_split_formation(tmp_path):
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split("\n")[:2] == ["started", "ok 126"], proc.stdout  # (2 x 58 + the leader's 10 columns)
+
+
+def test_ctrl_c_to_a_script_running_a_split_formation_returns_its_partial_result(tmp_path):
+    """Through the API, outside stop_on_signals, as one-process runs do: a Ctrl-C (to the process group) ends the
+    split run with status interrupted and its rows, not with a KeyboardInterrupt."""
+    script = tmp_path / "script.py"
+    script.write_text("from orchestration import api as mwmr\n"
+                      "r = mwmr.run(mwmr.formation(2).with_overrides(stop_time=600.0), engine='direct', progress=False,"
+                      " processes=2)\n"
+                      "print(r.status.status, r.status.signal, r.status.steps_done, len(r.data) - 1, flush=True)\n")
+    proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    _wait_for_workers(proc, 2)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err[-2000:]
+    status, name, done, rows = out.split()
+    assert (status, name) == ("interrupted", "SIGINT") and 0 < int(done) == int(rows), out
