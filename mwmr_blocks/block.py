@@ -16,8 +16,9 @@ flat tuple of floats for the blocks with a fixed layout (leader, plant, wheel co
 names its parts, :meth:`Block.state_dict` shows it by name), a dict for the MPC (tuples and floats, and the
 warm start's arrays, which have a variable length; restored from JSON every entry is an array, which the MPC
 reads alike).  No block keeps mutable memory outside its state (solver objects are caches whose answer depends
-only on their arguments; so is the last step size a block accepted).  No output depends on the inputs of the same instant
-(samplers hold what they computed from the inputs at ``t``), so coupled blocks never form an algebraic loop.
+only on their arguments; so is the last step size a block accepted).  No output depends on the inputs of the
+same instant (samplers hold what they computed from the inputs at ``t``), so coupled blocks never form an
+algebraic loop.
 
 The arithmetic inside ``update`` is plain Python floats (the blocks work on 3- and 4-vectors, where numpy's
 per-call overhead is most of the cost); the numpy formulations of the same equations are the tests' oracle.
@@ -101,7 +102,9 @@ class Block:
     def step_values(self, t: float, state: State, u: Sequence[float], dt: float) -> StepOut:
         """The one entry point: check ``u`` (finite numbers, one per input) and ``dt``, then :meth:`update`."""
         try:
-            ok = len(u) == len(self.inputs) and all(map(math.isfinite, u)) and dt == self._checked_dt
+            # (a Python float equal to the step size accepted last: its rule holds; anything else is checked)
+            ok = (len(u) == len(self.inputs) and all(map(math.isfinite, u)) and type(dt) is float
+                  and dt == self._checked_dt)
         except TypeError:
             ok = False
         if not ok:

@@ -163,3 +163,17 @@ def test_sampler_holds_between_samples():
         state, values, _ = mpc.step_values(0.025 * k, state, u, 0.025)
         outs.append(values[mpc.outputs.index("lx")])
     assert outs[0] == outs[1] == outs[2] == outs[3] != outs[4] == outs[5] == outs[6] == outs[7]
+
+
+@pytest.mark.parametrize("name, make, dt", BLOCKS, ids=[b[0] for b in BLOCKS])
+def test_a_step_size_is_checked_whatever_step_came_before(name, make, dt):
+    """The rule on the step is remembered for the last accepted step size only: after good steps, a bad one (NaN, an
+    array, a negative or a string) is still refused with its message."""
+    block = make()
+    rng = np.random.default_rng(11)
+    state, _ = _run(block, block.initial_state(), [_random_inputs(block, rng, k) for k in range(2)], 0.0, dt)
+    u = [float(_random_inputs(block, rng, 2)[k]) for k in block.inputs]
+    for bad in (float("nan"), np.array([dt]), -dt, "0.01"):
+        with pytest.raises(ValueError, match="step size dt = .* is invalid"):
+            block.step_values(2 * dt, state, u, bad)
+    block.step_values(2 * dt, state, u, dt)  # and the good one again
