@@ -166,7 +166,7 @@ def test_a_signal_to_a_split_run_leaves_a_readable_partial_result(tmp_path, fmu_
     fmu_dir = str(next(iter(fmu_paths.values())).parent)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "formation", "--no-figures", "--quiet",
-                             "--fmu-dir", fmu_dir, "--out", str(out), "--processes", "2"], cwd=ROOT,
+                             "--fmu-dir", fmu_dir, "--out", str(out), "--processes", "2", "--stop-time", "900"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     _wait_for_workers(proc, 2)
     if how == "group-SIGINT":
@@ -188,7 +188,7 @@ def test_a_worker_that_dies_fails_the_run_and_says_which(tmp_path, fmu_paths):
     fmu_dir = str(next(iter(fmu_paths.values())).parent)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "formation", "--no-figures", "--quiet",
-                             "--fmu-dir", fmu_dir, "--out", str(out), "--processes", "2"], cwd=ROOT,
+                             "--fmu-dir", fmu_dir, "--out", str(out), "--processes", "2", "--stop-time", "900"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     workers = _wait_for_workers(proc, 2)
     os.kill(workers[1], signal.SIGKILL)

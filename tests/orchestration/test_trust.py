@@ -39,7 +39,9 @@ def _wait_for_rows(out: Path, timeout: float = 60.0):
 
 def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
     out = tmp_path / "out"
-    first = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "30", "--out", str(out), "--fmu-dir",
+    # (long enough to be running still when the second one claims the folder: the paper's 80 s take under 1 s of
+    # stepping now)
+    first = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "900", "--out", str(out), "--fmu-dir",
                               _fmu_dir(fmu_paths), "--quiet", "--no-figures"], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
     try:
@@ -52,10 +54,10 @@ def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path, fmu_paths):
         first_out, first_err = first.communicate(timeout=300)
     assert first.returncode == 0, first_err
     info = json.loads((out / "run.json").read_text())
-    assert info["status"]["status"] == "ok" and info["system"]["stop_time"] == 30.0
+    assert info["status"]["status"] == "ok" and info["system"]["stop_time"] == 900.0
     assert not (out / ".mwmr-run.lock").exists()
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 1 + 3001 and all(r.count(",") == rows[0].count(",") for r in rows)
+    assert len(rows) == 1 + 90001 and all(r.count(",") == rows[0].count(",") for r in rows)
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
