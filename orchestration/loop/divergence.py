@@ -1,8 +1,10 @@
 """Divergence is a failure with a name: the bounds a run is held to while it runs.
 
 A run stops with status ``diverged`` (time, quantity, value) when any recorded signal becomes NaN or
-infinite (checked at every communication point), or, checked at least every :data:`CHECK_PERIOD` seconds of
-simulated time (every communication point when the base step is longer), when a follower's formation error (Eq. (14) from the leader's and the follower's poses) exceeds its
+infinite (checked at every communication point: by the loop, or, for the columns of an FMU whose native layer
+refuses non-finite outputs, by that FMU, whose refused step makes the loop check every column), or, checked at
+least every :data:`CHECK_PERIOD` seconds of simulated time (every communication point when the base step is
+longer), when a follower's formation error (Eq. (14) from the leader's and the follower's poses) exceeds its
 initial value by more than ``formation_error_rise``, or when a commanded torque stays above
 ``torque_factor`` x tau_max (the plant's torque limit) for ``torque_duration``.  The defaults are
 :class:`Bounds`'; a system file sets others in its ``[divergence]`` table.
