@@ -373,9 +373,9 @@ def bench_followers(ns=FOLLOWERS, stop_time: float = FOLLOWERS_STOP, fmu_dir=Non
         entry["rtf"][engine] = stop_time / r.loop_time
         entry["loop_s"][engine] = r.loop_time
         entry["setup_s"][engine] = r.wall_time - r.loop_time
-    for n in ns:  # the followers over two worker processes, each with its own leader (its loop: the slower worker's)
-        if n < SPLIT_PROCESSES:
-            continue
+    # the followers over two worker processes, each with its own leader (the loop: the slower worker's; one
+    # follower makes one worker)
+    for n in ns:
         r = run(formation(n).with_overrides(stop_time=stop_time), engine="fmpy", fmu_dir=fmu_dir, progress=False,
                 keep_every=keep, processes=SPLIT_PROCESSES)
         if not r.ok:

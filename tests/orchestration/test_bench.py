@@ -27,7 +27,8 @@ def test_bench_quick_writes_the_documented_keys(tmp_path, fmu_paths):
     for n in ("1", "8"):  # --quick: n = 1 and 8 (the full run: 1, 8, 32, 64, 128)
         for engine in ("fmpy", "direct"):
             assert res["followers"][n]["rtf"][engine] > 0
-    assert res["followers"]["8"]["rtf"]["fmpy_2proc"] > 0  # (n >= 2: the followers over two processes)
+    for n in ("1", "8"):  # the followers over two worker processes (one follower: one worker)
+        assert res["followers"][n]["rtf"]["fmpy_2proc"] > 0
     for backend in ("osqp", "daqp"):  # the solver's own call, measured in the same steps
         entry = res["mpc_step_us"][backend]["1"]
         assert 0 < entry["solve_only_median"] < entry["median"]
