@@ -457,9 +457,7 @@ def bench(quick: bool = False, fmu_dir=None, backends=BACKENDS) -> dict:
 
 
 def format_table(res: dict) -> str:
-    m = res["machine"]
-    lines = [f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}; calibration loop {m['calibration_s']:.3f} s "
-             f"({m['calibration_loop']}); MPC condensing {m['mpc_condensing']}", "",
+    lines = [machine_line(res["machine"]), "",
              "MPC step (QP build + solve), microseconds; stacked = one QP of n followers, separate = n QPs; solve = the "
              "solver's own call in the same steps",
              f"{'backend':16s} {'n':>3s} {'median':>10s} {'p99':>10s} {'sep. median':>12s} {'x vs cvxpy':>10s} "
@@ -612,10 +610,17 @@ def bench_sweep(n_cases: int, stop_time: float, fmu_dir=None, workers=(1, 2)) ->
     return out
 
 
+def machine_line(m: dict) -> str:
+    """The machine of a benchmark, one line (printed above every table)."""
+    return (f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}; calibration loop {m['calibration_s']:.3f} s "
+            f"({m['calibration_loop']}); MPC condensing {m['mpc_condensing']}")
+
+
 def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False, sweep: bool = False) -> int:
     if sweep:
         res = {"machine": machine(), "sweep": bench_sweep(QUICK_SWEEP_CASES if quick else SWEEP_CASES,
                                                           QUICK_SWEEP_STOP if quick else SWEEP_STOP, fmu_dir)}
+        print(machine_line(res["machine"]))
         v = res["sweep"]
         print(f"sweep of {v['cases']} cases of {v['stop_time_s']:g} s: one process {v['cases_per_s']['one_process']:.3f} "
               "cases/s; " + "; ".join(f"{w} worker(s) {v['cases_per_s_per_worker'][w]:.3f} cases/s per worker "
@@ -626,6 +631,7 @@ def main(quick: bool, json_path: str | None, fmu_dir=None, long: bool = False, s
         return 0
     if long:
         res = {"machine": machine(), "long_runs": bench_long_runs(QUICK_LONG_RUNS if quick else LONG_RUNS, fmu_dir)}
+        print(machine_line(res["machine"]))
         for stop, v in res["long_runs"].items():
             line = (f"paper {stop} s: mwmr run {v['wall_s']:.1f} s, peak RSS {v['peak_rss_mb']:.0f} MB "
                     f"({v['peak_rss_ratio_to_first']:.2f} x the first), results.csv {v['csv_mb']:.0f} MB, exit {v['exit']}")

@@ -65,3 +65,15 @@ def test_a_kernel_refuses_a_configuration_it_does_not_cover():
         leader_kernel(Leader(LeaderParams(substeps=2)))
     with pytest.raises(ValueError, match="ESO-ASMC"):
         eso_asmc_kernel(WheelController(ControllerParams(controller="smc")))
+
+
+def test_bench_long_quick_records_the_machine_beside_its_figures(tmp_path, fmu_paths):
+    out = tmp_path / "long.json"
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "bench", "--long", "--quick", "--json", str(out),
+                           "--fmu-dir", str(fmu_dir)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("machine: ") and "calibration loop" in proc.stdout
+    res = json.loads(out.read_text())
+    assert res["machine"]["calibration_s"] > 0 and res["machine"]["cpu"]
+    assert all(v["exit"] == 0 and v["wall_s"] > 0 for v in res["long_runs"].values())
