@@ -120,8 +120,9 @@ class Condenser:
         self._args = Args(nx, nu, Np, int(state_bounds), float(inf_value),
                           *[ptr(getattr(self, name)) for name, _ in Args._fields_[5:]])
         self._ref = ctypes.byref(self._args)
-        self._constants = None
+        self._constants = self._B_source = None
         self.Y_matrix, self.Phi_matrix = self.Y.reshape(n, n), self.Phi.reshape(rows, n)
+        self.A_matrix, self.B_matrix = self.A.reshape(nx, nx), self.B.reshape(nx, nu)
 
     def qp_data(self, problem, r) -> tuple[np.ndarray, ...]:
         """``(Y, gamma, x_free, Phi, P_x, l, u)`` of ``problem`` (its repeated weights and bounds ``r``,
@@ -130,8 +131,11 @@ class Condenser:
             for name in ("q2", "p2", "x_ref", "u_max", "du_max", "x_min", "x_max"):
                 getattr(self, name)[:] = getattr(r, name)
             self._constants = r
-        self.A[:] = problem.A_d.reshape(-1)
-        self.B[:] = problem.B_d.reshape(-1)
+        self.A_matrix[:] = problem.A_d
+        B = problem.B_d
+        if B is not self._B_source or B.flags.writeable:  # (a read-only array seen last is as it was copied)
+            self.B_matrix[:] = B
+            self._B_source = B
         self.x0[:] = problem.x0
         self.u_prev[:] = problem.u_prev
         if self._fn(self._ref) != 0:  # pragma: no cover - the shape is checked when the condenser is made

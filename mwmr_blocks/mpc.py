@@ -57,8 +57,8 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
         A_d = discrete_model(leader_velocity, params.Ts)  # (18)
     else:
         A_d = discretize(stacked_linear_model(leader_velocity, n_followers), params.Ts)[0]
-    return MPCProblem.of(A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float), Np=params.Np,
-                         **constants)
+    return MPCProblem.of(constants, A_d=A_d, x0=np.asarray(x, dtype=float), u_prev=np.asarray(u_prev, dtype=float),
+                         Np=params.Np)
 
 
 class FormationMPC(Sampler):

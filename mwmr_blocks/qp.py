@@ -64,12 +64,17 @@ class MPCProblem:
     repeated_vectors: "Repeated | None" = None
 
     @classmethod
-    def of(cls, **fields) -> "MPCProblem":
-        """The problem of ``fields`` (every field but ``repeated_vectors`` given), made without the frozen
-        dataclass's per-field ``object.__setattr__`` (4 us of an MPC step of 30); the same object as ``cls(**fields)``."""
+    def of(cls, common: "dict | None" = None, **fields) -> "MPCProblem":
+        """The problem of ``common`` (a dict of fields shared by many problems, such as
+        :func:`mwmr_blocks.mpc.constant_data`'s) and ``fields`` (every field but ``repeated_vectors`` given in one or
+        the other), made without the frozen dataclass's per-field ``object.__setattr__`` (4 us of an MPC step of
+        30); the same object as ``cls(**common, **fields)``."""
         problem = object.__new__(cls)
-        problem.__dict__.update(fields)
-        problem.__dict__.setdefault("repeated_vectors", None)
+        d = problem.__dict__
+        if common:
+            d.update(common)
+        d.update(fields)
+        d.setdefault("repeated_vectors", None)
         if problem.__dict__.keys() != _PROBLEM_FIELDS:
             raise TypeError(f"MPCProblem.of: fields {sorted(_PROBLEM_FIELDS ^ problem.__dict__.keys())} missing or unknown")
         return problem
@@ -329,11 +334,11 @@ class OSQPBackend(QPBackend):
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
         start = time.perf_counter()
-        key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+        r = repeated(problem)
+        key = (*problem.B_d.shape, problem.Np, r.state_bounds)  # (nx, nu, Np, state bounds)
         if self._solver is None or key != self._key:
             self._setup(problem)
         n = problem.n_var
-        r = repeated(problem)
         if self._condenser is not None:  # (19)-(24) and the bounds of (20) in one compiled call
             Y, gamma, x_free, Phi, P_x, l, u = self._condenser.qp_data(problem, r)
         else:
