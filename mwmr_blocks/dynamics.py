@@ -1,7 +1,9 @@
-"""Wheel dynamics (7)-(11), (29)-(30), disturbances and fixed-step integrators.
+"""Wheel dynamics (7)-(11), (29)-(30), disturbances and the fixed-step methods' stability intervals.
 
 The matrices are built once with numpy (:func:`mass_matrix`, :func:`friction_matrix`); the per-step arithmetic
-works on plain floats (:func:`matvec`, the integrators), see :mod:`mwmr_blocks.block`.
+works on plain floats (:func:`matvec3`, :func:`matvec4`, :func:`saturate`), see :mod:`mwmr_blocks.block`.  Each
+block integrates its own equations (RK4 or forward Euler, the stages carrying what its rate reads:
+``Plant._integrator``, ``Leader._pose_step``); ``tests/blocks/oracle.py`` integrates the whole state with numpy.
 """
 
 from __future__ import annotations
@@ -103,28 +105,6 @@ class Disturbance:
         return at
 
 
-Rhs = Callable[[float, list], list]
-
-
-def euler_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
-    """One forward Euler step."""
-    return [xi + h * ki for xi, ki in zip(x, f(t, x))]
-
-
-def rk4_step(f: Rhs, t: float, x: list[float], h: float) -> list[float]:
-    """One classical fourth-order Runge-Kutta step."""
-    hh = 0.5 * h
-    k1 = f(t, x)
-    k2 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k1)])
-    k3 = f(t + hh, [xi + hh * ki for xi, ki in zip(x, k2)])
-    k4 = f(t + h, [xi + h * ki for xi, ki in zip(x, k3)])
-    h6 = h / 6.0
-    return [xi + h6 * (a + 2.0 * b + 2.0 * c + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
-
-
-STEPPERS = {"euler": euler_step, "rk4": rk4_step}
-
-
 #: The stability interval of each fixed-step method on the negative real axis: a linear mode of rate ``r`` (1/s)
 #: decays under the method only while ``r h`` stays below this (forward Euler: 2; classical RK4: the real root
 #: of ``|1 + z + z^2/2 + z^3/6 + z^4/24| = 1``, 2.785).
@@ -134,20 +114,3 @@ STABILITY_INTERVAL = {"euler": 2.0, "rk4": 2.785}
 def stable_step(rate: float, method: str) -> float:
     """The longest step of ``method`` that keeps a decaying mode of ``rate`` (1/s) decaying (inf for rate 0)."""
     return STABILITY_INTERVAL[method] / rate if rate > 0 else math.inf
-
-
-def integrate(f: Rhs, t: float, x: Sequence[float], dt: float, method: str, substeps: int = 1) -> list[float]:
-    """Advance ``x`` (floats) from ``t`` to ``t + dt`` with ``substeps`` equal fixed steps of ``method``.
-
-    Sub-step times are ``t + i * dt / substeps`` (computed, never accumulated)."""
-    try:
-        stepper = STEPPERS[method]
-    except KeyError:
-        raise ValueError(f"method = {method!r} is invalid: must be one of {', '.join(STEPPERS)}") from None
-    x = list(x)
-    if substeps == 1:
-        return stepper(f, t, x, dt)
-    h = dt / substeps
-    for i in range(substeps):
-        x = stepper(f, t + i * h, x, h)
-    return x

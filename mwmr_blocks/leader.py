@@ -98,7 +98,7 @@ class Leader(Block):
     def _pose_step(self) -> Callable[[float, Sequence[float], float], tuple[float, float, float]]:
         """``step(t, pose, dt)``: the pose integrated over ``[t, t + dt]`` by (4), ``Rot(theta) v(t)``, with the
         method in its sub-steps.  The rate depends on t and theta only, so RK4's stages carry theta alone (the
-        same operations as :func:`mwmr_blocks.dynamics.rk4_step` on the whole pose, whose x and y stages no
+        same operations as classical RK4 on the whole pose, whose x and y stages no
         rate reads)."""
         velocity, cos, sin = self.body_velocity, math.cos, math.sin
         n = self.params.substeps
@@ -137,7 +137,7 @@ class Leader(Block):
         if n == 1:
             return one
 
-        def substeps(t, pose, dt):  # sub-step times t + i h, computed (as dynamics.integrate)
+        def substeps(t, pose, dt):  # sub-step times t + i h, computed (never accumulated)
             h = dt / n
             for i in range(n):
                 pose = one(t + i * h, pose, h)

@@ -87,10 +87,10 @@ class Plant(Block):
         return derivative
 
     def _integrator(self) -> Callable[[float, Sequence[float], float, Sequence[float]], tuple[float, ...]]:
-        """``integrate(t, z, dt, drive)``: z over ``[t, t + dt]`` by ``params.method`` in ``params.substeps``
-        equal sub-steps at the times ``t + i h`` (computed, as :func:`mwmr_blocks.dynamics.integrate`).  The
-        stages carry theta and w alone (the rate reads nothing else): the same operations as
-        :func:`mwmr_blocks.dynamics.rk4_step` and :func:`~mwmr_blocks.dynamics.euler_step` on all of z."""
+        """``integrate(t, z, dt, drive)``: z over ``[t, t + dt]`` by ``params.method`` (classical RK4 or forward
+        Euler) in ``params.substeps`` equal sub-steps at the times ``t + i h`` (computed, never accumulated).  The
+        stages carry theta and w alone (the rate reads nothing else): the same operations as the methods on all of
+        z (``tests/blocks/oracle.py`` does that, with numpy)."""
         f = self._rate
         n = self.params.substeps
 

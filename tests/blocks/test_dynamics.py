@@ -9,10 +9,7 @@ from mwmr_blocks.controllers import ESO
 from mwmr_blocks.dynamics import (
     Disturbance,
     friction_matrix,
-    integrate,
     mass_matrix,
-    matvec4,
-    rows,
     saturate,
 )
 
@@ -81,14 +78,18 @@ def _exact_wheels(t, w0, tau, robot):
 def test_integrator_order(method, order):
     # a stiffer robot (small inertias) so that the error is well above round-off
     robot = RobotParams(Iw=0.05, m=30.0, Iz=20.0, lam=0.5)
-    M_inv = np.linalg.inv(mass_matrix(robot))
-    drive, M_inv_H = matvec4(rows(M_inv), [3.0, -2.0, 1.0, 0.5]), rows(M_inv @ friction_matrix(robot))
     w0 = [1.0, 0.0, -1.0, 2.0]
     T = 0.5
     exact = _exact_wheels(T, np.array(w0), np.array([3.0, -2.0, 1.0, 0.5]), robot)
-    # Eq. (29) with |tau| below tau_max, on floats as the plant integrates it
-    f = lambda t, w: [d - h for d, h in zip(drive, matvec4(M_inv_H, w))]  # noqa: E731
-    errors = [np.abs(np.array(integrate(f, 0.0, w0, T, method, n)) - exact).max() for n in (32, 64, 128, 256)]
+    # Eq. (29) with |tau| below tau_max and no disturbance, integrated by the plant itself in n sub-steps
+    from mwmr_blocks import Plant, PlantParams
+
+    def wheels(n):
+        plant = Plant(robot, PlantParams(method=method, substeps=n, w0=tuple(w0)), DisturbanceParams(kind="none"))
+        _, out, _ = plant.step_values(0.0, plant.initial_state(), [3.0, -2.0, 1.0, 0.5], T)
+        return np.array(out[6:10])
+
+    errors = [np.abs(wheels(n) - exact).max() for n in (32, 64, 128, 256)]
     assert min(errors) > 1e3 * np.finfo(float).eps, "errors must stay well above round-off"
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     np.testing.assert_allclose(ratios, 2.0**order, rtol=0.1)
@@ -98,10 +99,12 @@ def test_integrator_order(method, order):
 def test_stability_interval_of_each_method(method):
     """One step of the method on x' = -r x multiplies x by g(r h); |g| <= 1 exactly up to the interval used by the
     step rules (the amplification measured by stepping, not from the formula)."""
-    from mwmr_blocks.dynamics import STABILITY_INTERVAL, integrate
+    from mwmr_blocks.dynamics import STABILITY_INTERVAL
+
+    from .oracle import integrate
 
     limit = STABILITY_INTERVAL[method]
-    gain = lambda z: abs(integrate(lambda t, x: [-x[0]], 0.0, [1.0], z, method)[0])  # noqa: E731  (r = 1, h = z)
+    gain = lambda z: abs(integrate(lambda t, x: -x, 0.0, np.array([1.0]), z, method, 1)[0])  # noqa: E731  (r = 1, h = z)
     assert gain(limit * 0.999) <= 1.0 < gain(limit * 1.001)
 
 
