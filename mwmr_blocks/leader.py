@@ -98,8 +98,7 @@ class Leader(Block):
     def _pose_step(self) -> Callable[[float, Sequence[float], float], tuple[float, float, float]]:
         """``step(t, pose, dt)``: the pose integrated over ``[t, t + dt]`` by (4), ``Rot(theta) v(t)``, with the
         method in its sub-steps.  The rate depends on t and theta only, so RK4's stages carry theta alone (the
-        same operations as classical RK4 on the whole pose, whose x and y stages no
-        rate reads)."""
+        same operations as classical RK4 on the whole pose, whose x and y stages no rate reads)."""
         velocity, cos, sin = self.body_velocity, math.cos, math.sin
         n = self.params.substeps
 
