@@ -308,7 +308,7 @@ class OSQPBackend(QPBackend):
         import osqp  # noqa: F401
         from scipy import sparse  # noqa: F401
 
-    def _setup(self, problem: MPCProblem) -> None:
+    def _setup(self, problem: MPCProblem, key: tuple) -> None:
         import osqp
         from scipy import sparse
 
@@ -329,7 +329,7 @@ class OSQPBackend(QPBackend):
         self._solver.setup(P=P, q=np.zeros(n), A=A, l=-np.ones(m), u=np.ones(m), **self.settings)
         self._core = self._solver._solver
         self._inf = float(self._solver.constant("OSQP_INFTY"))
-        self._key = (problem.nx, problem.nu, problem.Np, problem.has_state_bounds)
+        self._key = key
         self._condenser = condense.condenser(problem, self._inf)  # None: numpy condenses
 
     def solve(self, problem: MPCProblem, primal0: np.ndarray, dual0: np.ndarray) -> QPResult:
@@ -337,7 +337,7 @@ class OSQPBackend(QPBackend):
         r = repeated(problem)
         key = (*problem.B_d.shape, problem.Np, r.state_bounds)  # (nx, nu, Np, state bounds)
         if self._solver is None or key != self._key:
-            self._setup(problem)
+            self._setup(problem, key)
         n = problem.n_var
         if self._condenser is not None:  # (19)-(24) and the bounds of (20) in one compiled call
             Y, gamma, x_free, Phi, P_x, l, u = self._condenser.qp_data(problem, r)

@@ -334,15 +334,14 @@ def part_names(part: System) -> str:
 def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunResult:
     parameters = {c.name: dict(c.parameters) for c in system.components}
     errors = [(i, p["error"]) for i, p in enumerate(payloads) if "error" in p]
-    good = [p for p in payloads if "error" not in p]
-    if not good:
+    keep = [i for i, p in enumerate(payloads) if "error" not in p]  # the workers that reported
+    if not keep:
         i, why = errors[0]
         status = RunStatus("failed", f"the run's worker process {i + 1} failed: {why}", steps_planned=system.n_steps)
         return RunResult(system, engine, [], np.empty((0, 1)), status, time.perf_counter() - start, parameters)
     lost_notes = [f"the columns and metrics of {part_names(parts[i])} are missing: {why}" for i, why in errors]
     # without the workers that failed to report (their columns are missing, said in notes)
-    keep = [i for i, p in enumerate(payloads) if "error" not in p]
-    payloads, part_csv = good, [part_csv[i] for i in keep]
+    payloads, part_csv = [payloads[i] for i in keep], [part_csv[i] for i in keep]
     # the columns in the one-process order: components in step order, each one's columns from the worker that ran
     # it (the leader's from the first)
     where: dict[str, tuple[int, list[int]]] = {}
