@@ -2,7 +2,8 @@
  *
  * fmus/native.py generates mwmr_model_table.c for each FMU from its final modelDescription.xml (one source: the
  * file hosts read), so the layer checks value references, types, causalities and the GUID before Python sees
- * a call.
+ * a call.  Everything
+ * here is constant: the layer keeps no table it computes at run time.
  */
 #ifndef MWMR_MODEL_H
 #define MWMR_MODEL_H
@@ -29,12 +30,16 @@ typedef struct {
     const char *guid;
     const char *package;     /* the FMU's private Python package in resources/ */
     const char *requirements; /* import names the Python code needs, separated by spaces */
+    const char *pip_requirements; /* the requirement lines of resources/requirements.txt, separated by spaces */
     int n_vars;
     const mwmr_var *vars;     /* in modelDescription.xml order */
     unsigned int n_vr_index;
     const int *vr_index;      /* value reference -> index in vars, or -1 */
     int n_categories;
     const char *const *categories; /* LogCategories */
+    /* the variable indices of the inputs, the Real outputs and the Integer outputs, in vars order */
+    int n_inputs, n_real_outputs, n_int_outputs;
+    const int *inputs, *real_outputs, *int_outputs;
 } mwmr_model;
 
 extern const mwmr_model MWMR_MODEL;

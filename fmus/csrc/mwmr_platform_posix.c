@@ -1,12 +1,19 @@
 /* mwmr-fmi native FMI layer: the POSIX implementation of mwmr_platform.h (Linux: dlopen, dladdr, pthreads). */
 #define _GNU_SOURCE
+#include <stddef.h>
 #include "mwmr_platform.h"
 
 #include <dlfcn.h>
+#include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
 
 static pthread_mutex_t lock_ = PTHREAD_MUTEX_INITIALIZER;
 
@@ -29,18 +36,71 @@ mwmr_fn mwmr_lib_symbol(void *lib, const char *name) {
 
 void *mwmr_lib_data_symbol(void *lib, const char *name) { return dlsym(lib ? lib : RTLD_DEFAULT, name); }
 
-int mwmr_self_path(char *out, size_t outlen) {
+int mwmr_symbol_file(void *address, char *out, size_t outlen) {
     Dl_info info;
-    if (!dladdr((void *)&lock_, &info) || !info.dli_fname) return -1;
-    char *resolved = realpath(info.dli_fname, NULL);
-    const char *p = resolved ? resolved : info.dli_fname;
-    int n = snprintf(out, outlen, "%s", p);
-    free(resolved);
+    if (!dladdr(address, &info) || !info.dli_fname || !*info.dli_fname) return -1;
+    int n = snprintf(out, outlen, "%s", info.dli_fname);
     return (n < 0 || (size_t)n >= outlen) ? -1 : 0;
+}
+
+int mwmr_self_path(char *out, size_t outlen) {
+    char loaded[4096];
+    if (mwmr_symbol_file((void *)&lock_, loaded, sizeof loaded)) return -1;
+    return mwmr_real_path(loaded, out, outlen);
 }
 
 void mwmr_lock(void) { pthread_mutex_lock(&lock_); }
 void mwmr_unlock(void) { pthread_mutex_unlock(&lock_); }
+
+/* The process-wide lock: an abstract Unix socket named after the process (Linux).  Binding a name is atomic,
+ * exactly one binder holds it, and it vanishes with its descriptor (at the unlock, or when the process dies):
+ * no file is left behind.  Waiters retry every MWMR_LOCK_POLL_NS.  Where no socket can be made, the lock falls
+ * back to this binary's own (-1). */
+#define MWMR_LOCK_POLL_NS 1000000L
+int mwmr_process_lock(void) {
+    struct sockaddr_un addr;
+    memset(&addr, 0, sizeof addr);
+    addr.sun_family = AF_UNIX;
+    int len = snprintf(addr.sun_path + 1, sizeof addr.sun_path - 1, "mwmr-fmi-python-start-%ld", (long)getpid());
+    socklen_t size = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + 1 + (size_t)len);
+    for (;;) {
+        int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+        if (fd < 0) return -1;
+        if (bind(fd, (struct sockaddr *)&addr, size) == 0) return fd;
+        int err = errno;
+        close(fd);
+        if (err != EADDRINUSE) return -1;
+        struct timespec pause = {0, MWMR_LOCK_POLL_NS};
+        nanosleep(&pause, NULL);
+    }
+}
+
+void mwmr_process_unlock(int token) {
+    if (token >= 0) close(token);
+}
+
+int mwmr_is_dir(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+int mwmr_is_file(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+int mwmr_same_file(const char *a, const char *b) {
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+int mwmr_real_path(const char *path, char *out, size_t outlen) {
+    char *resolved = realpath(path, NULL);
+    if (!resolved) return -1;
+    int n = snprintf(out, outlen, "%s", resolved);
+    free(resolved);
+    return (n < 0 || (size_t)n >= outlen) ? -1 : 0;
+}
 
 const char *mwmr_getenv(const char *name) { return getenv(name); }
 

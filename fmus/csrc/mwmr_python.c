@@ -1,16 +1,18 @@
 /* mwmr-fmi native FMI layer: finding or starting a Python interpreter and binding its C-API (mwmr_python.h).
  *
- * Order of the search (the first that works wins, once per process and library):
- * 1. the host's own interpreter: Py_IsInitialized is in the process's global scope and returns true (a Python
- *    host: the FMU then runs in the host's environment, as any Python FMU does);
+ * Order of the search (the first that works wins), under a guard shared by every mwmr binary of the process:
+ * 1. an interpreter already running in the process (a Python host, or one another mwmr FMU started): the FMU
+ *    runs in it, as any Python FMU does;
  * 2. a libpython already in the process but not started (a C host that preloaded one): started here;
- * 3. the libpython named by MWMR_FMU_LIBPYTHON, else the one in resources/mwmr_python.txt ("libpython=" line),
- *    loaded with its symbols global and never unloaded, then started here; with the recorded library,
- *    PYTHONHOME is set to the "home=" line (only when unset) and the "site=" folders are added as site
- *    directories (so the environment the FMU was built in provides numpy, scipy and osqp); with the variable's,
- *    that Python finds its packages in its own site-packages and PYTHONPATH.
- * A started interpreter has no signal handlers of its own (Py_InitializeEx(0)), releases the GIL at once and
- * is never finalised (the host may unload this library; the interpreter stays).
+ * 3. the libpython named by MWMR_FMU_LIBPYTHON, else the one in resources/mwmr_python.txt ("libpython="), loaded
+ *    with its symbols global and never unloaded, then started here.
+ * Before any Python runs, its version is checked (3.10 to 3.13).  A started interpreter:
+ * - has its home set only where that is right: the record's "home=" when the loaded library is the recorded one
+ *   and that home exists; else the prefix the library's own location implies (<prefix>/lib/libpython3.X.so with
+ *   <prefix>/lib/python3.X/os.py); else Python's own search.  A PYTHONHOME the user set is left as it is;
+ * - runs in UTF-8 mode (paths with any characters under any locale) without the user's site folder: it sees its
+ *   own site-packages, PYTHONPATH and, when it is the recorded Python, the record's "site=" folders;
+ * - has no signal handlers of its own (Py_InitializeEx(0)), releases the GIL at once and is never finalised.
  */
 #include "mwmr_python.h"
 
@@ -18,20 +20,22 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mwmr_names.h"
 #include "mwmr_platform.h"
 
 static mwmr_pyapi api_;
-static int bound_ = 0, embedded_ = 0;
+static int bound_ = 0;
 
 /* Bind every function of api_ from lib (NULL: the global scope); the name of the first missing one, or NULL. */
 static const char *bind_all(void *lib) {
-#define BIND(name)                                                                  \
-    do {                                                                            \
-        mwmr_fn f_ = mwmr_lib_symbol(lib, #name);                                   \
-        if (!f_) return #name;                                                      \
-        memcpy(&api_.name, &f_, sizeof api_.name);                                  \
+#define BIND(name)                                          \
+    do {                                                    \
+        mwmr_fn f_ = mwmr_lib_symbol(lib, #name);           \
+        if (!f_) return #name;                              \
+        memcpy(&api_.name, &f_, sizeof api_.name);          \
     } while (0)
     BIND(Py_IsInitialized);
+    BIND(Py_GetVersion);
     BIND(Py_InitializeEx);
     BIND(PyEval_SaveThread);
     BIND(PyGILState_Ensure);
@@ -40,11 +44,11 @@ static const char *bind_all(void *lib) {
     BIND(Py_DecRef);
     BIND(PyImport_ImportModule);
     BIND(PyObject_GetAttrString);
-    BIND(PyObject_CallObject);
     BIND(PyObject_CallFunctionObjArgs);
     BIND(PyObject_Str);
     BIND(PyObject_IsTrue);
     BIND(PyUnicode_FromString);
+    BIND(PyUnicode_DecodeFSDefault);
     BIND(PyUnicode_AsUTF8AndSize);
     BIND(PyFloat_FromDouble);
     BIND(PyFloat_AsDouble);
@@ -55,24 +59,40 @@ static const char *bind_all(void *lib) {
     BIND(PyList_SetItem);
     BIND(PyList_GetItem);
     BIND(PyList_Size);
-    BIND(PyTuple_New);
-    BIND(PyTuple_SetItem);
     BIND(PyTuple_GetItem);
-    BIND(PyTuple_Size);
     BIND(PyBytes_FromStringAndSize);
     BIND(PyBytes_AsStringAndSize);
     BIND(PyDict_New);
     BIND(PyDict_GetItemString);
     BIND(PyErr_Occurred);
+    BIND(PyErr_ExceptionMatches);
     BIND(PyErr_Fetch);
     BIND(PyErr_NormalizeException);
     BIND(PyErr_Clear);
+    BIND(PyErr_SetInterrupt);
 #undef BIND
     api_.None = (PyObj *)mwmr_lib_data_symbol(lib, "_Py_NoneStruct");
-    return api_.None ? NULL : "_Py_NoneStruct";
+    PyObj **kbi = (PyObj **)mwmr_lib_data_symbol(lib, "PyExc_KeyboardInterrupt");
+    if (!api_.None) return "_Py_NoneStruct";
+    if (!kbi) return "PyExc_KeyboardInterrupt";
+    api_.KeyboardInterrupt = *kbi;
+    return NULL;
 }
 
-/* The value of "key=" lines of the record (each match appended to out, separated by '\n'), in place. */
+/* The minor version of the library's Python 3 (Py_GetVersion, callable before initialisation), or -1. */
+static int minor_version(void *lib, char *version, size_t n) {
+    const char *(*get)(void) = NULL;
+    mwmr_fn f = mwmr_lib_symbol(lib, "Py_GetVersion");
+    memcpy(&get, &f, sizeof get);
+    if (!get) return -1;
+    const char *v = get();
+    int major = 0, minor = -1;
+    snprintf(version, n, "%.*s", (int)strcspn(v, " "), v);
+    if (sscanf(v, "%d.%d", &major, &minor) != 2 || major != 3) return -1;
+    return minor;
+}
+
+/* The value of "key=" lines of the record (each match appended to out, separated by '\n'). */
 static int record_value(const char *record, const char *key, char *out, size_t outlen, int all) {
     size_t klen = strlen(key), used = 0;
     int found = 0;
@@ -96,125 +116,195 @@ static int record_value(const char *record, const char *key, char *out, size_t o
     return found;
 }
 
-/* Run Python statements with the GIL held (the interpreter just started); 0 on success. */
-static int add_site_dirs(const char *dirs, char *why, size_t whylen) {
-    PyObj *site = api_.PyImport_ImportModule("site");
-    if (!site) {
-        api_.PyErr_Clear();
-        snprintf(why, whylen, "the embedded Python cannot import its standard library module 'site' (is its home "
-                              "right? set PYTHONHOME to the folder that holds lib/pythonX.Y)");
-        return -1;
+/* Whether home holds the standard library of Python 3.minor. */
+static int is_home(const char *home, int minor) {
+    char os_py[4096 + 32];
+    int n = snprintf(os_py, sizeof os_py, "%s/lib/python3.%d/os.py", home, minor);
+    return *home && n > 0 && (size_t)n < sizeof os_py && mwmr_is_file(os_py);
+}
+
+/* The home of a started interpreter (see the header comment), in home; "" for Python's own search. */
+static void choose_home(const char *lib, const char *recorded_lib, const char *recorded_home, int minor, char *home,
+                        size_t n) {
+    home[0] = '\0';
+    if (mwmr_getenv("PYTHONHOME")) return;
+    if (*recorded_lib && mwmr_same_file(lib, recorded_lib) && is_home(recorded_home, minor)) {
+        snprintf(home, n, "%s", recorded_home);
+        return;
     }
-    PyObj *add = api_.PyObject_GetAttrString(site, "addsitedir");
-    int rc = 0;
+    char prefix[4096];
+    if (mwmr_real_path(lib, prefix, sizeof prefix)) return;
+    /* <prefix>/lib/libpython3.X.so, or <prefix>/lib/<multiarch>/libpython3.X.so (Debian): two or three up */
+    for (int up = 1; up <= 3; up++) {
+        char *slash = strrchr(prefix, MWMR_PATH_SEP);
+        if (!slash) return;
+        *slash = '\0';
+        if (up >= 2 && is_home(prefix, minor)) {
+            snprintf(home, n, "%s", prefix);
+            return;
+        }
+    }
+}
+
+/* Add the record's site folders (the packages of the environment the FMU was built in). GIL held. */
+static int add_site_dirs(const char *dirs) {
+    PyObj *site = api_.PyImport_ImportModule("site");
+    PyObj *add = site ? api_.PyObject_GetAttrString(site, "addsitedir") : NULL;
+    int rc = add ? 0 : -1;
     for (const char *d = dirs; add && d && *d;) {
         const char *end = strchr(d, '\n');
-        size_t len = end ? (size_t)(end - d) : strlen(d);
         char path[4096];
-        if (len < sizeof path) {
-            memcpy(path, d, len);
-            path[len] = '\0';
-            PyObj *arg = api_.PyUnicode_FromString(path);
-            PyObj *r = arg ? api_.PyObject_CallFunctionObjArgs(add, arg, NULL) : NULL;
-            if (!r) {
-                api_.PyErr_Clear();
-                rc = -1;
-            }
-            if (r) api_.Py_DecRef(r);
-            if (arg) api_.Py_DecRef(arg);
-        }
+        snprintf(path, sizeof path, "%.*s", (int)(end ? (size_t)(end - d) : strlen(d)), d);
+        PyObj *arg = api_.PyUnicode_DecodeFSDefault(path);
+        PyObj *r = arg ? api_.PyObject_CallFunctionObjArgs(add, arg, NULL) : NULL;
+        if (!r) rc = -1;
+        if (r) api_.Py_DecRef(r);
+        if (arg) api_.Py_DecRef(arg);
         d = end ? end + 1 : NULL;
     }
+    api_.PyErr_Clear();
     if (add) api_.Py_DecRef(add);
-    api_.Py_DecRef(site);
-    if (rc) snprintf(why, whylen, "the embedded Python could not add the site folders of %s", MWMR_PYTHON_RECORD);
+    if (site) api_.Py_DecRef(site);
     return rc;
 }
 
-static const mwmr_pyapi *start(const char *resources, char *why, size_t whylen) {
-    /* 1 and 2: a Python already in the process */
-    mwmr_fn probe = mwmr_lib_symbol(NULL, "Py_IsInitialized");
-    char record_path[4096], lib[4096], home[4096], sites[16384];
-    char *record = NULL;
-    snprintf(record_path, sizeof record_path, "%s%c%s", resources ? resources : ".", MWMR_PATH_SEP,
-             MWMR_PYTHON_RECORD);
-    if (probe) {
-        const char *missing = bind_all(NULL);
-        if (missing) {
-            snprintf(why, whylen, "the process has a Python without the C-API function %s", missing);
-            return NULL;
-        }
-        if (api_.Py_IsInitialized()) {
-            bound_ = 1;
-            return &api_;
-        }
-    }
-    /* 3: a libpython of our own */
-    record = mwmr_read_file(record_path, NULL);
-    const char *env = mwmr_getenv(MWMR_LIBPYTHON_ENV);
-    lib[0] = home[0] = sites[0] = '\0';
+/* Set a C int of the interpreter's legacy configuration (read by Py_InitializeEx in 3.10 to 3.13), if present. */
+static void set_flag(void *lib, const char *name, int value) {
+    int *flag = (int *)mwmr_lib_data_symbol(lib, name);
+    if (flag) *flag = value;
+}
+
+#define FMU_FAILED(...) (snprintf(why, whylen, __VA_ARGS__), (const mwmr_pyapi *)NULL)
+
+static const mwmr_pyapi *start(const char *resources, const mwmr_model *m, char *why, size_t whylen) {
+    char record_path[4096], lib[4096], rec_lib[4096], rec_home[4096], rec_version[64], sites[16384], version[64];
+    const char *fmu = m->model_identifier;
+    snprintf(record_path, sizeof record_path, "%s%c%s", resources, MWMR_PATH_SEP, MWMR_PYTHON_RECORD);
+    char *record = mwmr_read_file(record_path, NULL);
+    rec_lib[0] = rec_home[0] = rec_version[0] = sites[0] = '\0';
     if (record) {
-        record_value(record, "libpython", lib, sizeof lib, 0);
-        record_value(record, "home", home, sizeof home, 0);
+        record_value(record, "libpython", rec_lib, sizeof rec_lib, 0);
+        record_value(record, "home", rec_home, sizeof rec_home, 0);
+        record_value(record, "version", rec_version, sizeof rec_version, 0);
         record_value(record, "site", sites, sizeof sites, 1);
+        free(record);
     }
+    const char *env = mwmr_getenv(MWMR_LIBPYTHON_ENV);
     int use_env = env && *env;
-    const char *libpath = use_env ? env : lib;
-    if (!probe) {
-        if (!*libpath) {
-            snprintf(why, whylen, "this host has no Python and %s names no libpython: set %s to the shared "
-                                  "libpython (3.10 to 3.13) of an environment with the packages of "
-                                  "resources/requirements.txt", record_path, MWMR_LIBPYTHON_ENV);
-            free(record);
-            return NULL;
-        }
+    void *handle = NULL; /* NULL: the process's global scope */
+    mwmr_fn probe = mwmr_lib_symbol(NULL, "Py_IsInitialized");
+    if (probe) { /* 1 and 2: a Python in the process already; which library it is */
+        if (mwmr_symbol_file((void *)probe, lib, sizeof lib)) snprintf(lib, sizeof lib, "the host's libpython");
+    } else {
+        if (!use_env && !*rec_lib)
+            return FMU_FAILED("%s.fmu: this host has no Python and the FMU names none (%s %s): set %s to the shared "
+                              "libpython (3.%d to 3.%d) of a Python that has the packages %s (PYTHONPATH may add "
+                              "them)", fmu, record ? "its record resources/" MWMR_PYTHON_RECORD " has no libpython"
+                                                   : "resources/" MWMR_PYTHON_RECORD " is missing: extract the whole .fmu",
+                              record ? "" : "file", MWMR_LIBPYTHON_ENV, MWMR_PYTHON_MINOR_MIN, MWMR_PYTHON_MINOR_MAX,
+                              m->pip_requirements);
+        snprintf(lib, sizeof lib, "%s", use_env ? env : rec_lib);
         char err[1024];
-        void *handle = mwmr_lib_open_global(libpath, err, sizeof err);
-        if (!handle) {
-            snprintf(why, whylen, "this host has no Python and the libpython %s (%s) cannot be loaded: %s; set %s to "
-                                  "the shared libpython (3.10 to 3.13) of an environment with the packages of "
-                                  "resources/requirements.txt, or install the Python the FMU was built with",
-                     libpath, use_env ? MWMR_LIBPYTHON_ENV : record_path, err, MWMR_LIBPYTHON_ENV);
-            free(record);
-            return NULL;
-        }
-        const char *missing = bind_all(handle);
-        if (missing) {
-            snprintf(why, whylen, "%s is not a libpython of Python 3.10 to 3.13 (no %s)", libpath, missing);
-            free(record);
-            return NULL;
-        }
+        if (!(handle = mwmr_lib_open_global(lib, err, sizeof err)))
+            return FMU_FAILED("%s.fmu: this host has no Python and the libpython %s (%s) cannot be loaded: %s; set %s "
+                              "to the shared libpython (3.%d to 3.%d) of a Python that has the packages %s (on Debian "
+                              "the package libpython3.X; PYTHONPATH may add the packages)", fmu, lib,
+                              use_env ? "named by " MWMR_LIBPYTHON_ENV : "the Python the FMU was built with", err,
+                              MWMR_LIBPYTHON_ENV, MWMR_PYTHON_MINOR_MIN, MWMR_PYTHON_MINOR_MAX, m->pip_requirements);
     }
-    if (!api_.Py_IsInitialized()) {
-        if (!use_env && *home) mwmr_setenv_default("PYTHONHOME", home);
-        api_.Py_InitializeEx(0);
-        if (!api_.Py_IsInitialized()) {
-            snprintf(why, whylen, "the Python of %s did not start", libpath);
-            free(record);
-            return NULL;
-        }
-        embedded_ = 1;
-        /* the record's site folders belong to the recorded Python: another one (the variable) finds its packages
-         * in its own site-packages and PYTHONPATH */
-        int rc = use_env ? 0 : add_site_dirs(sites, why, whylen);
-        api_.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
-        if (rc) {
-            free(record);
-            return NULL;
-        }
-    }
-    free(record);
-    bound_ = 1;
+    int minor = minor_version(handle, version, sizeof version);
+    if (minor < MWMR_PYTHON_MINOR_MIN || minor > MWMR_PYTHON_MINOR_MAX)
+        return FMU_FAILED("%s.fmu needs Python 3.%d to 3.%d; %s is Python %s%s", fmu, MWMR_PYTHON_MINOR_MIN,
+                          MWMR_PYTHON_MINOR_MAX, lib, minor < 0 ? "of an unknown version" : version,
+                          probe ? " (the host's own: run the FMU in a host with a supported Python)"
+                                : ": set " MWMR_LIBPYTHON_ENV " to the shared libpython of a supported one");
+    const char *missing = bind_all(handle);
+    if (missing) return FMU_FAILED("%s.fmu: %s (Python %s) lacks the C-API function %s", fmu, lib, version, missing);
+    if (api_.Py_IsInitialized()) return &api_;
+    /* 2 and 3: start it */
+    char home[4096];
+    choose_home(lib, rec_lib, rec_home, minor, home, sizeof home);
+    if (*home) mwmr_setenv_default("PYTHONHOME", home);
+    set_flag(handle, "Py_UTF8Mode", 1);
+    set_flag(handle, "Py_NoUserSiteDirectory", 1);
+    if (!*home && !mwmr_getenv("PYTHONHOME"))
+        return FMU_FAILED("%s.fmu: the standard library of %s (Python %s) is not where the library's location implies "
+                          "(<prefix>/lib/python3.%d beside <prefix>/lib): set PYTHONHOME to that Python's prefix",
+                          fmu, lib, version, minor);
+    api_.Py_InitializeEx(0);
+    if (!api_.Py_IsInitialized()) return FMU_FAILED("%s.fmu: the Python of %s did not start", fmu, lib);
+    /* the record's site folders belong to the recorded Python only */
+    char rec_minor[16];
+    snprintf(rec_minor, sizeof rec_minor, "3.%d.", minor);
+    if (*rec_lib && mwmr_same_file(lib, rec_lib) && strncmp(rec_version, rec_minor, strlen(rec_minor)) == 0)
+        add_site_dirs(sites);
+    api_.PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
     return &api_;
 }
 
-const mwmr_pyapi *mwmr_python(const char *resources, char *why, size_t whylen) {
+const mwmr_pyapi *mwmr_python(const char *resources, const mwmr_model *model, char *why, size_t whylen) {
     mwmr_lock();
-    const mwmr_pyapi *out = bound_ ? &api_ : start(resources, why, whylen);
+    const mwmr_pyapi *out = bound_ ? &api_ : NULL;
+    if (!out) {
+        int guard = mwmr_process_lock();
+        out = start(resources, model, why, whylen);
+        mwmr_process_unlock(guard);
+        bound_ = out != NULL;
+    }
     mwmr_unlock();
     return out;
 }
 
 int mwmr_python_alive(const mwmr_pyapi *api) { return api && api->Py_IsInitialized(); }
 
-int mwmr_python_embedded(void) { return embedded_; }
+char *mwmr_python_error(const mwmr_pyapi *py, int *interrupted) {
+    if (interrupted) *interrupted = 0;
+    if (!py->PyErr_Occurred()) return NULL;
+    if (interrupted) *interrupted = py->PyErr_ExceptionMatches(py->KeyboardInterrupt);
+    PyObj *type = NULL, *value = NULL, *tb = NULL;
+    py->PyErr_Fetch(&type, &value, &tb);
+    py->PyErr_NormalizeException(&type, &value, &tb);
+    const char *tname = NULL, *msg = NULL;
+    PyObj *name = type ? py->PyObject_GetAttrString(type, "__name__") : NULL;
+    PyObj *str = value ? py->PyObject_Str(value) : NULL;
+    if (name) tname = py->PyUnicode_AsUTF8AndSize(name, NULL);
+    if (str) msg = py->PyUnicode_AsUTF8AndSize(str, NULL);
+    py->PyErr_Clear(); /* (a message that is no valid text fails PyUnicode_AsUTF8AndSize) */
+    tname = tname ? tname : "Exception";
+    msg = msg ? msg : "(a message that cannot be shown)";
+    size_t n = strlen(tname) + strlen(msg) + 3;
+    char *out = malloc(n);
+    if (out) snprintf(out, n, "%s: %s", tname, msg);
+    PyObj *objs[] = {name, str, type, value, tb};
+    for (int i = 0; i < 5; i++)
+        if (objs[i]) py->Py_DecRef(objs[i]);
+    return out;
+}
+
+void mwmr_python_hand_back_interrupt(const mwmr_pyapi *py) { py->PyErr_SetInterrupt(); }
+
+PyObj *mwmr_python_boot(const mwmr_pyapi *py, const char *resources, const char *file, char *why, size_t whylen) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s%c%s", resources, MWMR_PATH_SEP, file);
+    char *text = mwmr_read_file(path, NULL);
+    if (!text) {
+        snprintf(why, whylen, "the FMU's start-up code resources/%s cannot be read (an incomplete extraction of the "
+                              ".fmu?)", file);
+        return NULL;
+    }
+    PyObj *builtins = py->PyImport_ImportModule("builtins");
+    PyObj *exec = builtins ? py->PyObject_GetAttrString(builtins, "exec") : NULL;
+    PyObj *globals = py->PyDict_New();
+    PyObj *src = py->PyUnicode_FromString(text);
+    PyObj *r = exec && globals && src ? py->PyObject_CallFunctionObjArgs(exec, src, globals, NULL) : NULL;
+    free(text);
+    PyObj *objs[] = {src, exec, builtins, r};
+    for (int i = 0; i < 4; i++)
+        if (objs[i]) py->Py_DecRef(objs[i]);
+    if (!r && globals) {
+        py->Py_DecRef(globals);
+        globals = NULL;
+    }
+    if (!globals) snprintf(why, whylen, "the FMU's start-up code resources/%s failed", file);
+    return globals;
+}
