@@ -1,4 +1,5 @@
-"""The FMI glue shared by every FMU: a pythonfmu slave that wraps one :mod:`mwmr_blocks` block.
+"""The Python slave shared by every FMU: a pythonfmu ``Fmi2Slave`` that wraps one :mod:`mwmr_blocks` block and
+satisfies the slave interface (:class:`fmus.slave.Slave`, ``mwmr_slave_ops`` in ``fmus/csrc/mwmr_slave.h``).
 
 A concrete FMU names its model in the model table (``MODEL = MODELS[...]``, :mod:`fmus.models`: the parameter groups,
 the block and how it is made from them); everything else is here, once:
@@ -6,17 +7,17 @@ the block and how it is made from them); everything else is here, once:
 - variables: parameters generated from the dataclass fields (unit, description and range from the field
   metadata; vectors as ``name_1..name_n``; choices as String, integers as Integer), inputs and outputs
   from the block's names with the units and descriptions of :data:`fmus.variables.SIGNALS`;
-- lifecycle: parameters are validated when initialisation ends (``fmi2ExitInitializationMode``), inputs
-  before every step; the call sequence, value references, types and causalities are checked by the native
-  FMI layer (``fmus/csrc``) before a call reaches this object;
-- errors: the native layer turns a Python exception into ``fmi2Error`` with its message.  An invalid
-  parameter raises :class:`InitialisationError` from ``exit_initialization_mode`` (the message names the FMU
-  variable, the value and the allowed range); ``do_step`` reports a step it refuses (an input or step size the
-  block does not accept: a ValueError) by returning False (``fmi2Discard``) with an ``fmi2Error`` log message,
-  and lets any other exception through (``fmi2Error``, the traceback logged); an
-  undecodable or foreign state raises from ``_fmu_state_from_bytes``/``_set_fmu_state``, the instance unchanged;
-- state: ``_get_fmu_state``/``_set_fmu_state`` save the block's full state (ESO estimates, adaptive gains,
-  integrals, u(k-1), the QP warm start), the parameters, inputs, outputs and lifecycle flags, JSON-safe.
+- lifecycle: the native FMI layer owns it (state machine, value references, types, causalities, finite values are
+  checked before a call reaches this object) and says the phase of each call; this object keeps no lifecycle flag.
+  Parameters are validated at :meth:`BlockSlave.initialise` (``fmi2ExitInitializationMode``), inputs by the block
+  at every step;
+- errors: an exception fails the operation (``fmi2Error`` with its message).  An invalid parameter raises
+  :class:`InitialisationError` from ``initialise`` (the message names the FMU variable, the value and the allowed
+  range); ``step`` reports a step it refuses (an input or step size the block does not accept: a ValueError) by
+  returning False (``fmi2Discard``) with an ``fmi2Error`` log message, and lets any other exception through; an
+  undecodable, foreign or invalid state raises from ``deserialize_state``/``set_state``, the slave unchanged;
+- state: ``get_state``/``set_state`` save the parameters and the block's full state (ESO estimates, adaptive gains,
+  integrals, u(k-1), the QP warm start), JSON-safe; the layer saves its caches of inputs and outputs beside it.
 """
 
 from __future__ import annotations
@@ -31,11 +32,12 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from mwmr_blocks.block import Block, state_from_json, state_to_json
 
 from .models import Model, interface
-from .variables import INTEGER_SIGNALS, check_name, check_unit
+from .slave import Phase, ValueType
+from .variables import check_name, check_unit
 
-#: Version of the saved FMU state layout (2: the leader's, plant's and wheel controller's block state is a flat list of
-#: floats, see mwmr_blocks.block; version 1 held a dict of arrays).
-STATE_VERSION = 2
+#: Version of the saved FMU state layout (3: parameters, start time and block state; the native layer keeps the
+#: inputs and outputs; 2 held them here too; the block state is a flat list of floats, see mwmr_blocks.block).
+STATE_VERSION = 3
 
 
 class InitialisationError(ValueError):
@@ -49,54 +51,49 @@ class BlockSlave(Fmi2Slave):
 
     MODEL: Model
 
-    def __init_subclass__(cls, **kwargs):
-        super().__init_subclass__(**kwargs)
-        m = cls.MODEL
-        cls.GROUPS, cls.BLOCK, cls.DESCRIPTION = m.groups, m.block, m.description
-        cls.STEP_SIZE, cls.VARIABLE_STEP, cls.STOP_TIME = m.step_size, m.variable_step, m.stop_time
-
     author = "mwmr-fmi developers"
     license = "MIT"
     version = "0.1.0"
 
+    @classmethod
+    def create(cls, instance_name: str, resources: str, visible: bool) -> "BlockSlave":
+        return cls(instance_name=instance_name, resources=resources, visible=visible)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.description = self.DESCRIPTION
+        self.description = self.MODEL.description
         self._vars = interface(self.MODEL.name)
         self._params = {v.name: v.parameter for v in self._vars.values() if v.parameter is not None}
-        self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
         # inputs and outputs as lists in the block's order (``step_values`` reads and returns them so)
-        self._in_names, self._out_names = self.BLOCK.inputs, self.BLOCK.outputs
+        self._in_names, self._out_names = self.MODEL.block.inputs, self.MODEL.block.outputs
+        self._in_index = {n: i for i, n in enumerate(self._in_names)}
+        self._out_index = {n: i for i, n in enumerate(self._out_names)}
+        self._register()
+        self._clear()
+        # value reference -> (0 parameter | 2 output, name or list index) of every Real the layer may ask for
+        keys = {"parameter": lambda n: n, "output": self._out_index.__getitem__}
+        self._real_src = {vr: (0 if v.causality.name == "parameter" else 2, keys[v.causality.name](v.name))
+                          for vr, v in self.vars.items() if isinstance(v, Real) and v.causality.name in keys}
+        # the slave interface's order of inputs and outputs (modelDescription order: Real outputs, then Integer ones)
+        inputs = [v.name for v in self.vars.values() if v.causality == Fmi2Causality.input]
+        self._inputs_in_block_order = inputs == list(self._in_names)
+        self._in_pos = [self._in_index[n] for n in inputs]
+        outputs = [v for v in self.vars.values() if v.causality == Fmi2Causality.output]
+        self._real_out_pos = [self._out_index[v.name] for v in outputs if isinstance(v, Real)]
+        self._int_out_pos = [self._out_index[v.name] for v in outputs if isinstance(v, Integer)]
+        #: the block's output list is already in the interface's order (and every output a Real): handed over as is
+        self._out_as_is = self._real_out_pos == list(range(len(self._out_names))) and not self._int_out_pos
+
+    def _clear(self) -> None:
+        """Parameters at their start values, no computation state (what :meth:`create` and :meth:`reset` leave)."""
+        self._values: dict[str, Any] = {name: p.default for name, p in self._params.items()}
         start = self.MODEL.input_start()
         self._in: list[float] = [start.get(n, 0.0) for n in self._in_names]
         self._out: list[float] = [0.0] * len(self._out_names)
-        self._in_index = {n: i for i, n in enumerate(self._in_names)}
-        self._out_index = {n: i for i, n in enumerate(self._out_names)}
         self._block: Block | None = None
         self._state = None
         self._built_from: dict | None = None
-        self._initialized = False
-        self._failed = False
         self._start_time = 0.0
-        self._in_init = False
-        self._register()
-        # value reference -> (0 parameter | 1 input | 2 output, name or list index) of every Real, for the fast
-        # paths of get_real/set_real
-        keys = {"parameter": lambda n: n, "input": self._in_index.__getitem__, "output": self._out_index.__getitem__}
-        sources = {"parameter": 0, "input": 1, "output": 2}
-        self._real_src = {vr: (sources[v.causality.name], keys[v.causality.name](v.name))
-                          for vr, v in self.vars.items() if isinstance(v, Real)}
-        self._real_dst = {vr: src for vr, src in self._real_src.items() if src[0] < 2}
-        # the value references of all inputs and of all Real outputs, in order: the master's batched calls
-        self._input_vrs = [vr for vr, v in self.vars.items() if v.causality == Fmi2Causality.input]
-        self._output_vrs = [vr for vr, v in self.vars.items()
-                            if v.causality == Fmi2Causality.output and isinstance(v, Real)]
-        self._real_outputs = [i for i, n in enumerate(self._out_names) if n not in INTEGER_SIGNALS]
-        self._int_outputs = [i for i, n in enumerate(self._out_names) if n in INTEGER_SIGNALS]
-        self._int_output_vrs = [vr for vr, v in self.vars.items()
-                                if v.causality == Fmi2Causality.output and isinstance(v, Integer)]
-        #: every output is a Real: the batched read hands over the output list itself (the wrapper only reads it)
-        self._all_real = len(self._real_outputs) == len(self._out_names)
 
     # -- variables ---------------------------------------------------------------------------------
     def _register(self) -> None:
@@ -108,13 +105,12 @@ class BlockSlave(Fmi2Slave):
             if v.causality == "parameter":
                 common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                               description=v.description, getter=(lambda n=v.name: self._values[n]),
-                              setter=(lambda x, n=v.name: self._set_param(n, x)))
+                              setter=(lambda x, n=v.name: self._values.__setitem__(n, x)))
                 self.register_variable({"string": String, "integer": Integer, "real": Real}[v.kind](v.name, **common))
             elif v.causality == "input":
                 self.register_variable(Real(v.name, causality=Fmi2Causality.input,
                                             variability=Fmi2Variability.continuous, description=v.description,
-                                            getter=(lambda i=self._in_index[v.name]: self._in[i]),
-                                            setter=(lambda x, i=self._in_index[v.name]: self._set_input(i, x))))
+                                            getter=(lambda i=self._in_index[v.name]: self._in[i])))
             elif v.kind == "integer":
                 self.register_variable(Integer(v.name, causality=Fmi2Causality.output,
                                                variability=Fmi2Variability.discrete, initial=Fmi2Initial.calculated,
@@ -125,13 +121,6 @@ class BlockSlave(Fmi2Slave):
                                             variability=Fmi2Variability.continuous, initial=Fmi2Initial.calculated,
                                             description=v.description,
                                             getter=(lambda i=self._out_index[v.name]: self._out[i])))
-
-    def _set_param(self, name: str, value: Any) -> None:
-        # stored as given; validated (with its range) when initialisation ends
-        self._values[name] = value
-
-    def _set_input(self, index: int, value: float) -> None:
-        self._in[index] = value
 
     # -- parameters -> block -----------------------------------------------------------------------
     @classmethod
@@ -145,12 +134,25 @@ class BlockSlave(Fmi2Slave):
             self._block = self.block_from_values(self._values)
             self._built_from = dict(self._values)
 
-    # -- lifecycle ---------------------------------------------------------------------------------
-    def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
-        self._start_time = float(start_time)
+    def _interface_outputs(self, out: list) -> list:
+        """The block's outputs in the interface's order (Real outputs, then Integer outputs)."""
+        if self._out_as_is:
+            return out
+        return [out[i] for i in self._real_out_pos] + [int(out[i]) for i in self._int_out_pos]
 
-    def enter_initialization_mode(self) -> None:
-        self._in_init = True
+    # -- the slave interface -----------------------------------------------------------------------
+    def set_values(self, phase: int, type: int, vrs: list[int], values: list) -> None:
+        # parameters only (the layer keeps the inputs): stored as given, validated by initialise
+        for vr, value in zip(vrs, values):
+            self.vars[vr].setter(value)
+
+    def get_values(self, phase: int, type: int, vrs: list[int]) -> list:
+        if phase == Phase.INIT:
+            self._preview_initial_outputs()
+        if type == ValueType.REAL:
+            dicts = (self._values, None, self._out)
+            return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
+        return [self.vars[vr].getter() for vr in vrs]
 
     def _preview_initial_outputs(self) -> None:
         """In initialisation mode the outputs (initial="calculated") follow from the parameters set so far:
@@ -162,126 +164,88 @@ class BlockSlave(Fmi2Slave):
         except Exception:
             pass
 
-    def exit_initialization_mode(self) -> None:
-        self._in_init = False
+    def initialise(self, start_time: float) -> list:
+        self._start_time = float(start_time)
         try:
             self._ensure_block()
             self._state = self._block.initial_state()
             self._out = self._output_list(self._block.initial_outputs(self._state, self._start_time))
         except Exception as exc:  # an invalid parameter: initialisation fails (see the module docstring)
-            self._failed = True
-            self._initialized = False
             raise InitialisationError(f"{self.instance_name}: initialisation failed: {exc}") from None
-        self._initialized = True
-        self._failed = False
+        return self._interface_outputs(self._out)
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
-        if not self._initialized:
-            reason = "initialisation failed" if self._failed else "the FMU is not initialised"
-            self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r} refused: {reason} "
-                     f"(call fmi2ExitInitializationMode first)", Fmi2Status.error)
-            return False
+    def step(self, t: float, h: float, inputs: list[float] | None):
+        if inputs is not None:
+            self._in = inputs if self._inputs_in_block_order else self._block_inputs(inputs)
         try:  # the block checks its inputs: a NaN or infinite one is a ValueError that names it
-            state, out, note = self._block.step_values(current_time, self._state, self._in, step_size)
+            state, out, note = self._block.step_values(t, self._state, self._in, h)
         except ValueError as exc:
-            self.log(f"{self.instance_name}: fmi2DoStep at t = {current_time!r}, h = {step_size!r} refused: {exc}",
-                     Fmi2Status.error)
+            self.log(f"{self.instance_name}: fmi2DoStep at t = {t!r}, h = {h!r} refused: {exc}", Fmi2Status.error)
             return False
         except Exception:  # not a refusal but a failure of the computation: fmi2Error (the layer adds the message)
             self.log(traceback.format_exc(), Fmi2Status.error, category="logAll")
             raise
-        self._state, self._out = state, out if type(out) is list else list(out)  # (get_real hands it over)
+        self._state, self._out = state, out if type(out) is list else list(out)
         if note is not None:  # the block's diagnostic (a failed QP and its fallback, say)
             self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
-        return True
+        return self._interface_outputs(self._out)
 
-    def _fmi_step(self, current_time: float, step_size: float, inputs):
-        """The native layer's one call per communication step: the inputs (every input in value-reference order,
-        or None when unchanged), ``do_step``, and the Real outputs in value-reference order, or False when the
-        step is refused (logged, as ``do_step`` does)."""
-        if inputs is not None:
-            self._in = inputs
-        if not self.do_step(current_time, step_size):
-            return False
-        out = self._out
-        return out if self._all_real else [out[i] for i in self._real_outputs]
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """pythonfmu's step (its ``Fmi2Slave`` API; the native layer calls :meth:`step`)."""
+        return self.step(current_time, step_size, None) is not False
+
+    def _block_inputs(self, inputs: list[float]) -> list[float]:
+        out = list(self._in)
+        for pos, value in zip(self._in_pos, inputs):
+            out[pos] = value
+        return out
 
     def _output_list(self, outputs: dict) -> list[float]:
         return [outputs[n] for n in self._out_names]
 
-    def terminate(self) -> None:
-        self._initialized = False
-
-    # -- state ---------------------------------------------------------------------------------------
-    def _get_fmu_state(self) -> dict:
+    def get_state(self, phase: int) -> dict:
         return {
             "version": STATE_VERSION,
             "values": dict(self._values),
-            "inputs": dict(zip(self._in_names, self._in)),
-            "outputs": dict(zip(self._out_names, self._out)),
-            "initialized": self._initialized,
-            "failed": self._failed,
             "start_time": self._start_time,
             "block": None if self._state is None else state_to_json(self._state),
         }
 
-    def _restore(self, backup: dict) -> None:
-        (self._values, self._in, self._out, self._initialized, self._failed, self._start_time, self._state,
-         self._block, self._built_from) = backup
-
-    def _set_fmu_state(self, state: dict) -> None:
-        backup = (self._values, self._in, self._out, self._initialized, self._failed, self._start_time, self._state,
-                  self._block, self._built_from)
+    def set_state(self, phase: int, state: dict) -> None:
+        backup = (self._values, self._start_time, self._state, self._block, self._built_from)
         try:
             if not isinstance(state, dict) or state.get("version") != STATE_VERSION:
-                raise ValueError(f"state version {state.get('version')!r}, expected {STATE_VERSION}")
-            self._values = dict(state["values"])
-            self._in = [float(state["inputs"][n]) for n in self._in_names]
-            self._out = [float(state["outputs"][n]) for n in self._out_names]
-            self._initialized = bool(state["initialized"])
-            self._failed = bool(state["failed"])
+                raise ValueError(f"state version {state.get('version') if isinstance(state, dict) else None!r}, "
+                                 f"expected {STATE_VERSION}")
+            self._values = {name: state["values"][name] for name in self._params}
             self._start_time = float(state["start_time"])
             self._state = None if state["block"] is None else state_from_json(state["block"])
-            if self._initialized:
+            if phase >= Phase.STEPPING:  # a computation state: its block, from its parameters (validated)
+                if self._state is None:
+                    raise ValueError("it has no computation state, though it was saved after initialisation")
                 self._ensure_block()
         except Exception as exc:
-            self._restore(backup)
+            self._values, self._start_time, self._state, self._block, self._built_from = backup
             raise ValueError(f"{self.instance_name}: the state is refused, the instance is unchanged: {exc}") from None
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes):
+    def serialize_state(self, state: dict) -> bytes:
+        return json.dumps(state).encode("utf-8")
+
+    def deserialize_state(self, data: bytes) -> dict:
         """Decode a serialized state; an undecodable one raises ValueError."""
         try:
-            decoded = json.loads(state.decode("utf-8"))
+            decoded = json.loads(data.decode("utf-8"))
         except Exception as exc:
             raise ValueError(f"undecodable serialized state: {exc}") from None
         if not isinstance(decoded, dict) or decoded.get("version") != STATE_VERSION:
             raise ValueError(f"not a serialized state of layout version {STATE_VERSION}")
         return decoded
 
-    # -- typed access (the native layer has checked every value reference, its type and causality) -----------
-    def get_real(self, vrs):
-        if self._in_init:
-            self._preview_initial_outputs()
-        if vrs == self._output_vrs:  # all Real outputs, in the block's order
-            out = self._out
-            return out if self._all_real else [out[i] for i in self._real_outputs]
-        dicts = (self._values, self._in, self._out)
-        return [float(dicts[k][n]) for k, n in map(self._real_src.__getitem__, vrs)]
+    def free_state(self, state: dict) -> None:
+        pass  # a state is plain data
 
-    def get_integer(self, vrs):
-        if vrs == self._int_output_vrs and not self._in_init:  # all Integer outputs, in the block's order
-            out = self._out
-            return [int(out[i]) for i in self._int_outputs]
-        if self._in_init:
-            self._preview_initial_outputs()
-        return super().get_integer(vrs)
+    def reset(self) -> None:
+        self._clear()
 
-    def set_real(self, vrs, values):
-        if vrs == self._input_vrs:  # all inputs at once (a list the layer made for this call)
-            self._in = values
-            return
-        dicts = (self._values, self._in)
-        for vr, v in zip(vrs, values):
-            k, n = self._real_dst[vr]
-            dicts[k][n] = v
+    def free(self) -> None:
+        self._block = self._state = None

@@ -1,6 +1,7 @@
-"""The Python half of the native FMI layer's start-up (``fmus/csrc``): the build copies this file into every FMU as
-``resources/mwmr_boot.py``; the layer executes it once per process and FMU binary and calls :func:`load` at every
-``fmi2Instantiate`` and ``fmi2Reset``, :func:`drain` after every call that logged.
+"""The Python half of the native layer's Python binding (``fmus/csrc/mwmr_pyslave.c``): the build copies this file
+into every FMU as ``resources/mwmr_boot.py``; the binding executes it in a fresh namespace at every
+``fmi2Instantiate`` (nothing of it is kept per process or per binary, so an unloaded binary loses nothing), calls
+:func:`load` (the slave interface's ``create``), and :func:`drain` after every operation that logged.
 
 Nothing here is imported by the project itself; it runs in the host's Python (or the one the layer started), with
 the FMU's resources folder as the only thing it knows about the FMU.
@@ -31,24 +32,36 @@ def _import_package(resources: str, package: str):
     return module
 
 
-def load(resources: str, package: str, model: str, requirements: str, instance_name: str, visible: bool):
-    """A new slave object of the FMU's class ``<package>.fmus.<model>.<model>`` (pythonfmu's ``Fmi2Slave`` API).
-    A missing requirement is named here, at instantiation, with what to install."""
+def _python() -> str:
+    """The Python the FMU runs in, for messages."""
+    where = sys.executable or f"embedded, prefix {sys.prefix}"
+    return f"{where}, Python {sys.version.split()[0]}"
+
+
+def _remedy(model: str, pip_requirements: str) -> str:
+    quoted = " ".join(f"'{r}'" for r in pip_requirements.split())
+    return (f"install them into that Python (pip install {quoted}), or name a Python that has them: PYTHONPATH for "
+            f"its packages, MWMR_FMU_LIBPYTHON for its shared libpython in a host without Python (the {model}.fmu "
+            f"documentation, 'What a host needs')")
+
+
+def load(resources: str, package: str, model: str, requirements: str, pip_requirements: str, instance_name: str,
+         visible: bool):
+    """A new slave of the FMU's class ``<package>.fmus.<model>.<model>`` (:meth:`fmus.slave.Slave.create`).  A
+    missing requirement is named here, at instantiation, with what to install or set."""
     if importlib.util.find_spec("pythonfmu") is None:  # the host has none: the copy pythonfmu's builder put in the FMU
         _import_package(resources, "pythonfmu")
     missing = [r for r in requirements.split() if importlib.util.find_spec(r) is None]
     if missing:
-        raise ImportError(f"the FMU needs the Python package(s) {', '.join(missing)} in the Python it runs in "
-                          f"({sys.executable or 'embedded'}, Python {sys.version.split()[0]}): "
-                          f"pip install -r {resources}/requirements.txt")
+        raise ImportError(f"{model}.fmu needs the Python package(s) {', '.join(missing)} in the Python it runs in "
+                          f"({_python()}): {_remedy(model, pip_requirements)}")
     try:
         _import_package(resources, package)
         cls = getattr(importlib.import_module(f"{package}.fmus.{model}"), model)
     except ImportError as exc:
-        raise ImportError(f"the FMU's Python code cannot be imported ({exc}): the Python it runs in "
-                          f"({sys.executable or 'embedded'}) needs the packages of {resources}/requirements.txt "
-                          f"(pip install -r {resources}/requirements.txt)") from None
-    return cls(instance_name=instance_name, resources=resources, visible=visible)
+        raise ImportError(f"{model}.fmu: its Python code cannot be imported ({exc}) in the Python it runs in "
+                          f"({_python()}): {_remedy(model, pip_requirements)}") from None
+    return cls.create(instance_name, resources, visible)
 
 
 def drain(queue: list) -> list:

@@ -48,7 +48,7 @@ BLOCKS_DIR = ROOT / "mwmr_blocks"
 #: Environment variable naming the FMU folder (overrides the per-user cache, see :func:`default_fmu_dir`).
 FMU_DIR_ENV = "MWMR_FMU_DIR"
 #: Adapter modules copied into every FMU (the four FMU scripts each go in as the FMU's own module).
-ADAPTER_FILES = ("__init__.py", "adapter.py", "models.py", "variables.py")
+ADAPTER_FILES = ("__init__.py", "adapter.py", "models.py", "slave.py", "variables.py")
 #: The distributions the FMUs' code imports in the host's Python; their version bounds are the project's own
 #: (pyproject.toml, the one source), written to ``resources/requirements.txt`` for ``pythonfmu deploy``.  The
 #: optional QP back ends (``qp = "cvxpy"``: cvxpy and clarabel; ``qp = "daqp"``: daqp) need their package in the
@@ -270,7 +270,8 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
             xml = complete_model_description(z.read("modelDescription.xml"), model)
-        library = native.compile_layer(native.model_table(xml, package, list(FMU_RUNTIME_PACKAGES)),
+        library = native.compile_layer(native.model_table(xml, package, list(FMU_RUNTIME_PACKAGES),
+                                                               fmu_requirements()),
                                        stage / f"{name}.so").read_bytes()
         info = json.dumps({"model": name, "source_hash": digest, "package": package,
                            "native_layer": "mwmr-fmi FMI 2.0 co-simulation layer (fmus/csrc)"}, indent=1).encode()

@@ -193,8 +193,10 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 
 /* Why value i of a set is refused, or NULL. */
-static const char *bad_value(enum mwmr_type t, const void *value, size_t i) {
-    if (t == MWMR_REAL && !isfinite(((const fmi2Real *)value)[i])) return "is not a finite number";
+static const char *bad_value(const mwmr_var *v, enum mwmr_type t, const void *value, size_t i) {
+    /* (a non-finite parameter is the slave's to refuse, naming its range, when initialisation ends) */
+    if (t == MWMR_REAL && v->causality == MWMR_INPUT && !isfinite(((const fmi2Real *)value)[i]))
+        return "is not a finite number";
     if (t == MWMR_STRING) {
         fmi2String s = ((const fmi2String *)value)[i];
         if (!s) return "is NULL";
@@ -228,14 +230,14 @@ static fmi2Status set_values(instance *c, const char *fn, enum mwmr_type t, cons
                               MWMR_FMI2_STATE_NAMES[c->state], why);
             continue;
         }
-        if ((why = bad_value(t, value, i)) != NULL) {
+        if ((why = bad_value(v, t, value, i)) != NULL) {
             if (nbad++ < MWMR_MAX_VR_MESSAGES) {
                 if (t == MWMR_REAL)
-                    mwmr_fmi2_log(c, fmi2Error, "%s: %s (value reference %u) refused: %g %s", fn, v->name, vr[i],
-                                  ((const fmi2Real *)value)[i], why);
+                    mwmr_fmi2_log(c, fmi2Error, "%s: %s %s (value reference %u) refused: %g %s", fn,
+                                  CAUSALITY_NAMES[v->causality], v->name, vr[i], ((const fmi2Real *)value)[i], why);
                 else
-                    mwmr_fmi2_log(c, fmi2Error, "%s: %s (value reference %u) refused: the value %s", fn, v->name,
-                                  vr[i], why);
+                    mwmr_fmi2_log(c, fmi2Error, "%s: %s %s (value reference %u) refused: the value %s", fn,
+                                  CAUSALITY_NAMES[v->causality], v->name, vr[i], why);
             }
             continue;
         }

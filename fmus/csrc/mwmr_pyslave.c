@@ -19,9 +19,13 @@
 #include "mwmr_slave.h"
 
 /* The Python methods, in the order of the slave interface's operations (create is boot's load). */
-enum { M_SET, M_GET, M_INIT, M_STEP, M_GET_STATE, M_SET_STATE, M_SERIALIZE, M_DESERIALIZE, M_RESET, M_FREE, M_N };
-static const char *const METHODS[M_N] = {"set_values", "get_values", "initialise", "step", "get_state",
-                                         "set_state", "serialize_state", "deserialize_state", "reset", "free"};
+enum {
+    M_SET, M_GET, M_INIT, M_STEP, M_GET_STATE, M_SET_STATE, M_SERIALIZE, M_DESERIALIZE, M_FREE_STATE, M_RESET, M_FREE,
+    M_N
+};
+static const char *const METHODS[M_N] = {"set_values", "get_values",      "initialise",        "step",
+                                         "get_state",  "set_state",       "serialize_state",   "deserialize_state",
+                                         "free_state", "reset",           "free"};
 
 struct mwmr_slave {
     const mwmr_pyapi *py;
@@ -36,8 +40,22 @@ struct mwmr_slave {
 
 struct mwmr_slave_state {
     const mwmr_pyapi *py;
-    PyObj *obj;
+    PyObj *obj, *free_state; /* the state, and its slave's free_state (a state may outlive its instance) */
 };
+
+/* A state of the slave s holding obj (a new reference, taken over); NULL out of memory. GIL held. */
+static mwmr_slave_state *new_state(mwmr_slave *s, PyObj *obj) {
+    mwmr_slave_state *st = malloc(sizeof *st);
+    if (!st) {
+        s->py->Py_DecRef(obj);
+        return NULL;
+    }
+    st->py = s->py;
+    st->obj = obj;
+    st->free_state = s->methods[M_FREE_STATE];
+    s->py->Py_IncRef(st->free_state);
+    return st;
+}
 
 static void logf_(mwmr_slave *s, mwmr_status st, const char *fmt, ...) {
     char text[4096];
@@ -356,19 +374,10 @@ static mwmr_status py_get_state(mwmr_slave *s, mwmr_phase phase, mwmr_slave_stat
     PyObj *r = ph ? call(s, M_GET_STATE, ph, NULL, NULL, NULL) : NULL;
     if (ph) py->Py_DecRef(ph);
     mwmr_status st = r ? MWMR_OK : failed(s, "fmi2GetFMUstate");
+    if (st == MWMR_OK && !(*out = new_state(s, r))) st = MWMR_ERROR;
     drain(s);
     py->PyGILState_Release(g);
-    if (st != MWMR_OK) return st;
-    *out = malloc(sizeof **out);
-    if (!*out) {
-        g = py->PyGILState_Ensure();
-        py->Py_DecRef(r);
-        py->PyGILState_Release(g);
-        return MWMR_ERROR;
-    }
-    (*out)->py = py;
-    (*out)->obj = r;
-    return MWMR_OK;
+    return st;
 }
 
 static mwmr_status py_set_state(mwmr_slave *s, mwmr_phase phase, const mwmr_slave_state *state) {
@@ -415,24 +424,22 @@ static mwmr_status py_deserialize(mwmr_slave *s, const char *bytes, size_t n, mw
     PyObj *r = b ? call(s, M_DESERIALIZE, b, NULL, NULL, NULL) : NULL;
     if (b) py->Py_DecRef(b);
     mwmr_status st = r ? MWMR_OK : failed(s, "fmi2DeSerializeFMUstate");
+    if (st == MWMR_OK && !(*out = new_state(s, r))) st = MWMR_ERROR;
     drain(s);
-    if (st == MWMR_OK && !(*out = malloc(sizeof **out))) {
-        py->Py_DecRef(r);
-        st = MWMR_ERROR;
-    }
     py->PyGILState_Release(g);
-    if (st == MWMR_OK) {
-        (*out)->py = py;
-        (*out)->obj = r;
-    }
     return st;
 }
 
 static void py_free_state(mwmr_slave_state *state) {
-    if (state->obj && mwmr_python_alive(state->py)) {
-        int g = state->py->PyGILState_Ensure();
-        state->py->Py_DecRef(state->obj);
-        state->py->PyGILState_Release(g);
+    const mwmr_pyapi *py = state->py;
+    if (mwmr_python_alive(py)) {
+        int g = py->PyGILState_Ensure();
+        PyObj *r = py->PyObject_CallFunctionObjArgs(state->free_state, state->obj, NULL);
+        if (r) py->Py_DecRef(r);
+        else py->PyErr_Clear(); /* nothing to report to: the state is gone either way */
+        py->Py_DecRef(state->obj);
+        py->Py_DecRef(state->free_state);
+        py->PyGILState_Release(g);
     }
     free(state);
 }

@@ -304,7 +304,9 @@ def test_a_missing_requirement_is_reported_at_instantiation(c_host, archives, tm
     proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 1 and "fmi2Instantiate returned NULL" in proc.stderr
     assert "fmi2Instantiate: ImportError" in proc.stderr and "numpy is not installed here (test)" in proc.stderr
-    assert "requirements.txt" in proc.stderr
+    # what to do, named without the host's temporary extraction folder (gone after the run)
+    assert "MecanumPlant.fmu" in proc.stderr and "pip install 'numpy" in proc.stderr and "PYTHONPATH" in proc.stderr
+    assert "/resources/requirements.txt" not in proc.stderr
 
 
 def test_no_python_to_be_had_is_said_at_instantiation(c_host, archives):
