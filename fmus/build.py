@@ -166,16 +166,39 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
     return parseString(ET.tostring(root, encoding="unicode")).toprettyxml(indent="  ")
 
 
+#: The modes of the archive's entries (Unix, as Info-ZIP and Python's zipfile extract them): readable by every user,
+#: the binary and the folders executable (an FMU extracted by root in a container build is used by another user).
+FILE_MODE, EXECUTABLE_MODE, FOLDER_MODE = 0o644, 0o755, 0o755
+_UNIX = 3  # ZipInfo.create_system: the external attributes hold a Unix mode
+
+
+def archive_entry(name: str, date_time=(1980, 1, 1, 0, 0, 0)) -> zipfile.ZipInfo:
+    """The ZipInfo of an archive entry with its mode (:data:`FILE_MODE` ...)."""
+    info = zipfile.ZipInfo(name, date_time=date_time)
+    info.create_system = _UNIX
+    if name.endswith("/"):
+        info.external_attr = (0o040000 | FOLDER_MODE) << 16 | 0x10  # (0x10: the MS-DOS directory flag)
+    else:
+        mode = EXECUTABLE_MODE if name.startswith("binaries/") else FILE_MODE
+        info.external_attr = (0o100000 | mode) << 16
+        info.compress_type = zipfile.ZIP_DEFLATED
+    return info
+
+
 def _rewrite(fmu: Path, replacements: dict[str, bytes], drop=lambda name: False) -> None:
     """Rewrite the archive ``fmu`` with ``replacements`` (added or replacing) and without the entries ``drop``
-    selects."""
+    selects; every entry, and an entry for every folder, with its mode (:func:`archive_entry`)."""
     tmp = fmu.with_suffix(".tmp")
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            if item.filename not in replacements and not drop(item.filename):
-                dst.writestr(item, src.read(item.filename))
-        for name, data in replacements.items():
-            dst.writestr(name, data)
+    with zipfile.ZipFile(fmu) as src:
+        files = {i.filename: (src.read(i.filename), i.date_time) for i in src.infolist()
+                 if not i.is_dir() and i.filename not in replacements and not drop(i.filename)}
+    files.update({name: (data, (1980, 1, 1, 0, 0, 0)) for name, data in replacements.items()})
+    folders = sorted({name[:i + 1] for name in files for i, ch in enumerate(name) if ch == "/"})
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for folder in folders:
+            dst.writestr(archive_entry(folder), b"")
+        for name, (data, date_time) in files.items():
+            dst.writestr(archive_entry(name, date_time), data)
     tmp.replace(fmu)
 
 

@@ -102,7 +102,7 @@ def system_structure(system: System) -> str:
 
 def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None = None) -> Path:
     """Write ``out_file`` (.ssp): SystemStructure.ssd and the FMUs the system uses (built when stale)."""
-    from fmus.build import ensure_built
+    from fmus.build import archive_entry, ensure_built
 
     fixed = [f"{c.name}.{n}" for c in system.components for n in c.inputs]
     if fixed:  # not written into the SSD yet: refuse rather than export a different system
@@ -115,7 +115,7 @@ def export_ssp(system: System, out_file: Path | str, fmu_dir: Path | str | None 
     # write leaves the archive that was there (or none), never a truncated one
     with atomic_file(out, "wb") as fh:
         with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("SystemStructure.ssd", system_structure(system))
+            z.writestr(archive_entry("SystemStructure.ssd"), system_structure(system))  # (0644, as the FMUs' entries)
             for fmu in sorted({c.fmu for c in system.components}):
-                z.write(paths[fmu], f"resources/{fmu}.fmu")
+                z.writestr(archive_entry(f"resources/{fmu}.fmu"), Path(paths[fmu]).read_bytes())
     return out

@@ -127,7 +127,7 @@ def test_fmus_carry_the_projects_native_layer(fmu_paths):
     nm, ldd = shutil.which("nm"), shutil.which("ldd")
     for name, path in fmu_paths.items():
         with zipfile.ZipFile(path) as z:
-            names = z.namelist()
+            names = [n for n in z.namelist() if not n.endswith("/")]  # (the folders' own entries)
             lib = z.read(native.LINUX_BINARY.format(model=name))
             info = json.loads(z.read(BUILD_INFO))
             record = z.read(native.PYTHON_RECORD).decode()

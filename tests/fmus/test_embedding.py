@@ -1,0 +1,269 @@
+"""The native layer's embedding never takes its host down, in hosts as they are found on other machines: another
+libpython already loaded, a Python tree moved elsewhere, a Python too old, no UTF-8 locale with a non-ASCII path,
+several different FMUs instantiated at the same moment from threads, a Ctrl-C inside the FMU's code, an archive
+extracted by root and used by another user, and inputs that once gave misleading messages.  Each case: the host
+process survives (exit 0 or 1, never a signal) and gets a message that names the cause."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import textwrap
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmus import FMU_NAMES, native
+from fmus.build import EXECUTABLE_MODE, FILE_MODE, FOLDER_MODE
+
+from .test_native import HOST_STEPS, _run_c_host, _spec, c_host  # noqa: F401 - (c_host: the fixture)
+
+ROOT = Path(__file__).resolve().parents[2]
+PYENV = Path(os.environ.get("PYENV_ROOT", Path.home() / ".pyenv")) / "versions"
+THREADS_SOURCE = Path(__file__).with_name("threads_host.c")
+#: Processes per case of the threaded start (the defect it guards against crashed 21 of 21).
+THREAD_RUNS = 20
+#: Steps each thread makes after its instantiation.
+THREAD_STEPS = 3
+
+
+def other_python(minor: int) -> Path | None:
+    """The shared libpython of a pyenv CPython 3.minor other than this one, if installed."""
+    for version in sorted(PYENV.glob(f"3.{minor}.*")) if PYENV.is_dir() else ():
+        lib = version / "lib" / f"libpython3.{minor}{'m' if minor < 8 else ''}.so"
+        if lib.is_file():
+            return lib
+    return None
+
+
+def survived(proc) -> bool:
+    """The host ended by itself: exit 0 or 1, not killed by a signal (negative) or abort (134)."""
+    return proc.returncode in (0, 1)
+
+
+def _one_host(c_host, archives, name, env, steps=1):  # noqa: F811
+    args = [str(c_host), str(steps), *_spec(archives[name])[0]]
+    return subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
+
+
+@pytest.mark.parametrize("minor", [9, 6])
+def test_a_python_too_old_is_named_before_any_python_runs(c_host, archives, minor):  # noqa: F811
+    lib = other_python(minor)
+    if lib is None:
+        pytest.skip(f"no shared libpython 3.{minor} here (pyenv)")
+    proc = _one_host(c_host, archives, "MecanumLeader", {native.LIBPYTHON_ENV: str(lib)})
+    assert survived(proc) and proc.returncode == 1, proc.stderr[-2000:]
+    assert "MecanumLeader.fmu needs Python 3.10 to 3.13" in proc.stderr and f"Python 3.{minor}." in proc.stderr
+    assert "SyntaxError" not in proc.stderr and "numpy" not in proc.stderr.lower()
+
+
+def test_another_libpython_preloaded_is_used_with_its_own_home(c_host, archives):  # noqa: F811
+    """A host that has loaded another Python (here 3.12, the FMU was built with this one): it starts with its own
+    standard library (no 'Failed to import encodings'), not with the record's site folders (another version's
+    numpy), and says what that Python lacks."""
+    lib = other_python(12 if sys.version_info[:2] != (3, 12) else 13)
+    if lib is None:
+        pytest.skip("no other shared libpython 3.12/3.13 here (pyenv)")
+    proc = _one_host(c_host, archives, "MecanumPlant", {"LD_PRELOAD": str(lib)})
+    assert survived(proc), (proc.returncode, proc.stderr[-2000:])
+    assert "Fatal Python error" not in proc.stderr
+    if proc.returncode == 1:  # that Python has not the packages: named, with what to install or set
+        assert "MecanumPlant.fmu needs the Python package(s)" in proc.stderr, proc.stderr[-2000:]
+        assert f"Python {lib.parent.parent.name}" in proc.stderr and "PYTHONPATH" in proc.stderr
+
+
+def _moved_python(tmp: Path) -> Path:
+    """This Python's library and standard library in another folder (the library copied, the standard library
+    hard-linked where it can be), as if moved: the record names the original."""
+    prefix = Path(sys.base_prefix)
+    minor = f"python{sys.version_info[0]}.{sys.version_info[1]}"
+    lib = Path(native.libpython())
+    (tmp / "lib").mkdir(parents=True)
+    shutil.copy2(lib, tmp / "lib" / lib.name)
+
+    def link(src, dst):
+        try:
+            os.link(src, dst)
+        except OSError:
+            shutil.copy2(src, dst)
+
+    shutil.copytree(prefix / "lib" / minor, tmp / "lib" / minor, copy_function=link,
+                    ignore=shutil.ignore_patterns("site-packages", "test", "__pycache__", "idlelib", "tkinter"))
+    return tmp / "lib" / lib.name
+
+
+def test_a_moved_python_named_by_the_variable_runs_the_fmus(c_host, archives, tmp_path):  # noqa: F811
+    """MWMR_FMU_LIBPYTHON names a libpython in another tree (PYTHONPATH the packages): its home follows from its own
+    location, and the C host gets the numbers of the usual run."""
+    if native.libpython() is None:
+        pytest.skip("this Python has no shared libpython")
+    import site
+
+    lib = _moved_python(tmp_path / "moved python")
+    env = {native.LIBPYTHON_ENV: str(lib), "PYTHONPATH": os.pathsep.join(site.getsitepackages())}
+    moved = _run_c_host(c_host, archives, FMU_NAMES, env=env)
+    usual = _run_c_host(c_host, archives, FMU_NAMES)
+    assert moved.returncode == 0 and usual.returncode == 0, moved.stderr[-2000:]
+    assert moved.stdout == usual.stdout
+
+
+def test_no_utf8_locale_and_a_non_ascii_path(c_host, fmu_paths, archives, tmp_path):  # noqa: F811
+    """LANG=C (a service unit, env -i) and an FMU extracted under a folder with spaces and non-ASCII characters:
+    the embedded interpreter runs in UTF-8 mode, the path reaches Python intact."""
+    from orchestration.loop.fmu import FMUArchive
+
+    where = tmp_path / "Ordner mit Leerzeichen – ü ß é 機"
+    where.mkdir()
+    odd = {name: FMUArchive(fmu_paths[name], where) for name in ("MecanumPlant", "FormationMPC")}
+    try:
+        env = {"LANG": "C", "LC_ALL": "C"}
+        got = _run_c_host(c_host, odd, list(odd), env=env)
+        usual = _run_c_host(c_host, archives, list(odd))
+        assert got.returncode == 0, got.stderr[-2000:]
+        assert got.stdout == usual.stdout
+    finally:
+        for a in odd.values():
+            a.cleanup()
+
+
+@pytest.fixture(scope="module")
+def threads_host(tmp_path_factory):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc is not installed: the C host cannot be compiled")
+    folder = tmp_path_factory.mktemp("threads")
+    out = {}
+    for kind, flags in (("plain", []), ("asan", ["-fsanitize=address", "-fno-omit-frame-pointer"])):
+        exe = folder / f"threads_host_{kind}"
+        done = subprocess.run([gcc, "-O1", "-g", "-Wall", "-Wextra", "-Werror", *flags, "-o", str(exe),
+                               str(THREADS_SOURCE), f"-I{native.fmi_headers()}", "-ldl", "-lpthread"],
+                              capture_output=True, text=True)
+        if done.returncode == 0:
+            out[kind] = exe
+        elif kind == "plain":
+            pytest.fail(done.stderr)
+    return out
+
+
+@pytest.mark.parametrize("kind", ["plain", "asan"])
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_different_fmus_instantiated_at_once_from_threads(threads_host, archives, kind, n):
+    """The first instantiation in a process without Python starts the interpreter; with two, three and four
+    different FMUs instantiated at the same moment from threads of a C host, one of them starts it and the others
+    wait (a guard per process, shared by every mwmr binary).  THREAD_RUNS processes each."""
+    if kind not in threads_host:
+        pytest.skip("this compiler cannot build with AddressSanitizer")
+    args = [str(threads_host[kind]), str(THREAD_STEPS)]
+    for name in FMU_NAMES[:n]:
+        binary, model, guid, uri, step, _ = _spec(archives[name])[0]
+        args += [binary, model, guid, uri, str(step)]
+    env = {"ASAN_OPTIONS": "detect_leaks=0"} if kind == "asan" else {}
+    bad = []
+    procs = []
+    for _ in range(THREAD_RUNS):
+        procs.append(subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env))
+        if len(procs) == 2:  # two at a time on two cores
+            bad += [p for p in procs if p.communicate(timeout=300) and p.returncode != 0]
+            procs = []
+    bad += [p for p in procs if p.communicate(timeout=300) and p.returncode != 0]
+    assert not bad, (len(bad), bad[0].returncode, bad[0].stderr[-3000:])
+
+
+INTERRUPTED_SCRIPT = textwrap.dedent("""
+    import sys
+    from fmus.build import private_package, source_hash
+    from orchestration.loop.fmu import ComponentError, FMUArchive, FMUComponent
+
+    archive = FMUArchive(sys.argv[1])
+    c = FMUComponent(archive, "plant")
+    c.instantiate()
+    c.setup(0.0)
+    c.enter_initialization()
+    c.exit_initialization()
+    plant = sys.modules[private_package("MecanumPlant", source_hash()) + ".mwmr_blocks.plant"].Plant
+
+    def ctrl_c(*args, **kwargs):
+        raise KeyboardInterrupt  # as Python's SIGINT handler raises it inside the FMU's code
+    plant.update = ctrl_c
+    failed = 0
+    try:
+        for k in range(200):
+            try:
+                c.do_step(k * 0.01, 0.01)
+            except ComponentError as exc:
+                failed += 1
+                print("component error:", exc.messages[-1], flush=True)
+                for spin in range(100000):  # the host's own Python code after the failed call
+                    pass
+    except KeyboardInterrupt:
+        print("KeyboardInterrupt reached the script after", failed, "failed call(s) at step", k, flush=True)
+        print("the FMU said:", c.messages[-1], flush=True)
+        sys.exit(130)
+    print("the loop went on", flush=True)
+""")
+
+
+def test_a_ctrl_c_inside_the_fmus_code_stops_the_script(fmu_paths, tmp_path):
+    """A KeyboardInterrupt raised inside an FMU call (a Python host with the default SIGINT handler) fails the call
+    (fmi2Error naming the interrupt) and reaches the host's own Python code, so a loop of calls stops."""
+    script = tmp_path / "interrupted.py"
+    script.write_text(INTERRUPTED_SCRIPT)
+    proc = subprocess.run([sys.executable, str(script), str(fmu_paths["MecanumPlant"])], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+    assert proc.returncode == 130, (proc.stdout, proc.stderr[-2000:])
+    # the interrupt reaches the host's Python at its next code: while FMPy reports the failed call, or just after
+    assert "KeyboardInterrupt reached the script after" in proc.stdout and "at step 0" in proc.stdout
+    assert "fmi2DoStep interrupted (KeyboardInterrupt" in proc.stdout
+    assert "the loop went on" not in proc.stdout
+
+
+LOADER = """#include <dlfcn.h>
+#include <stdio.h>
+int main(int argc, char **argv) {
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    const char *(*version)(void) = lib ? (const char *(*)(void))dlsym(lib, "fmi2GetVersion") : 0;
+    if (!version) { fprintf(stderr, "%s\\n", dlerror()); return 1; }
+    printf("%s\\n", version());
+    return argc > 1 ? 0 : 1;
+}
+"""
+
+
+def test_archive_entries_are_readable_by_every_user(fmu_paths, tmp_path):
+    """Every entry 0644, the binary and the folders 0755; extracted with Info-ZIP by root (a container build), the
+    FMU is read and its binary loaded by an unprivileged user."""
+    for path in fmu_paths.values():
+        with zipfile.ZipFile(path) as z:
+            for info in z.infolist():
+                mode = (info.external_attr >> 16) & 0o777
+                want = FOLDER_MODE if info.is_dir() else EXECUTABLE_MODE if info.filename.startswith("binaries/") \
+                    else FILE_MODE
+                assert mode == want, (path.name, info.filename, oct(mode))
+    unzip, gcc = shutil.which("unzip"), shutil.which("gcc")
+    if os.geteuid() != 0 or unzip is None or gcc is None:
+        pytest.skip("the extraction by root and use by another user needs root, unzip and gcc")
+    shared = Path(tempfile.mkdtemp(prefix="mwmr-shared-"))  # outside pytest's 0700 folders
+    try:
+        shared.chmod(0o755)
+        loader = shared / "loader"
+        (shared / "loader.c").write_text(LOADER)
+        subprocess.run([gcc, "-o", str(loader), str(shared / "loader.c"), "-ldl"], check=True)
+        for name, path in fmu_paths.items():
+            subprocess.run([unzip, "-q", str(path), "-d", str(shared / name)], check=True)
+            as_nobody = dict(user=65534, group=65534, extra_groups=[], capture_output=True, text=True)
+            read = subprocess.run(["find", str(shared / name), "-type", "f", "-exec", "cat", "{}", "+"],
+                                  **{**as_nobody, "text": False, "capture_output": False, "stdout": subprocess.DEVNULL,
+                                     "stderr": subprocess.PIPE})
+            assert read.returncode == 0, read.stderr[-1000:].decode()
+            loaded = subprocess.run([str(loader), str(shared / name / native.LINUX_BINARY.format(model=name))],
+                                    **as_nobody)
+            assert loaded.returncode == 0 and loaded.stdout.strip() == "2.0", loaded.stderr
+    finally:
+        shutil.rmtree(shared)
