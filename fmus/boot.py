@@ -9,15 +9,22 @@ the FMU's resources folder as the only thing it knows about the FMU.
 
 import importlib
 import importlib.util
+import os
 import sys
 
 
 def _import_package(resources: str, package: str):
     """The FMU's private package (``resources/<package>``), imported by its path: no ``sys.path`` entry is added,
-    and an FMU of other sources (another package name) never runs this one's code."""
-    if package in sys.modules:
-        return sys.modules[package]
+    and an FMU of other sources (another package name) never runs this one's code.  The package is one per process
+    (its name carries the hash of its sources); when the folder it was first imported from is gone (a host that
+    extracts the FMU afresh for every run and removes the folder after it), it and its subpackages import what they
+    have not imported yet from this instance's folder (:func:`_rebase`)."""
     folder = f"{resources}/{package}"
+    if package in sys.modules:
+        module = sys.modules[package]
+        if not all(os.path.isdir(p) for p in getattr(module, "__path__", ())):
+            _rebase(package, folder)
+        return module
     spec = importlib.util.spec_from_file_location(package, f"{folder}/__init__.py",
                                                   submodule_search_locations=[folder])
     if spec is None or spec.loader is None:
@@ -30,6 +37,16 @@ def _import_package(resources: str, package: str):
         del sys.modules[package]
         raise
     return module
+
+
+def _rebase(package: str, folder: str) -> None:
+    """Point the search paths of ``package`` and its imported subpackages at ``folder`` (the same sources)."""
+    old = sys.modules[package].__path__[0]
+    for name, module in list(sys.modules.items()):
+        if name == package or name.startswith(package + "."):
+            path = getattr(module, "__path__", None)
+            if path is not None:
+                path[:] = [folder + p[len(old):] if p.startswith(old) else p for p in path]
 
 
 def _python() -> str:

@@ -267,3 +267,73 @@ def test_archive_entries_are_readable_by_every_user(fmu_paths, tmp_path):
             assert loaded.returncode == 0 and loaded.stdout.strip() == "2.0", loaded.stderr
     finally:
         shutil.rmtree(shared)
+
+
+class _Callbacks:
+    """fmi2CallbackFunctions for ctypes, with a logger that keeps the messages."""
+
+    def __init__(self):
+        import ctypes
+
+        self.messages: list[str] = []
+        logger_type = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                                       ctypes.c_char_p)
+
+        class Functions(ctypes.Structure):
+            _fields_ = [("logger", logger_type), ("allocateMemory", ctypes.c_void_p),
+                        ("freeMemory", ctypes.c_void_p), ("stepFinished", ctypes.c_void_p),
+                        ("componentEnvironment", ctypes.c_void_p)]
+
+        self._logger = logger_type(lambda env, name, status, cat, msg: self.messages.append(msg.decode("utf-8",
+                                                                                                       "replace")))
+        self.struct = Functions(self._logger, None, None, None, None)
+
+
+def _library(archive):
+    import ctypes
+
+    lib = ctypes.CDLL(_spec(archive)[0][0])
+    lib.fmi2Instantiate.restype = ctypes.c_void_p
+    lib.fmi2Instantiate.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_void_p,
+                                    ctypes.c_int, ctypes.c_int]
+    lib.fmi2FreeInstance.argtypes = [ctypes.c_void_p]
+    lib.fmi2SetString.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                                  ctypes.POINTER(ctypes.c_char_p)]
+    return lib
+
+
+def test_messages_name_the_real_cause(archives):
+    """Inputs that once gave misleading messages, or were accepted once a first instance had loaded: each refused
+    with its cause named (in one process, after a good instance)."""
+    import ctypes
+
+    archive = archives["FormationMPC"]
+    lib = _library(archive)
+    cb = _Callbacks()
+    _, model, guid, uri, _, _ = _spec(archive)[0]
+
+    def instantiate(name=b"mpc", location=uri.encode()):
+        cb.messages.clear()
+        return lib.fmi2Instantiate(name, 1, guid.encode(), location, ctypes.byref(cb.struct), 0, 1)
+
+    good = instantiate()
+    assert good, cb.messages
+    cases = {
+        "a name that is not UTF-8": (dict(name=b"mpc\xff\xfe"), "instance name is not UTF-8"),
+        "a query": (dict(location=(uri + "?x=1").encode()), "has a query"),
+        "a fragment": (dict(location=(uri + "#top").encode()), "has a fragment"),
+        "a bad escape": (dict(location=(uri + "%0").encode()), "not two hex digits"),
+        "a NUL escape": (dict(location=(uri + "%00x").encode()), "a NUL byte"),
+        "a control-character escape": (dict(location=(uri + "%05").encode()), "does not exist"),
+        "a missing folder": (dict(location=(uri + "-gone").encode()), "does not exist"),
+        "another scheme": (dict(location=b"http://example.invalid/resources"), "no file URI"),
+    }
+    for what, (kwargs, expected) in cases.items():
+        assert not instantiate(**kwargs), what
+        assert any(expected in m for m in cb.messages), (what, cb.messages)
+    cb.messages.clear()
+    vr = (ctypes.c_uint * 1)(archive.variables["qp"].valueReference)
+    value = (ctypes.c_char_p * 1)(b"osqp\xff")
+    assert lib.fmi2SetString(good, vr, 1, value) == 3  # fmi2Error, not an exception in the C-API
+    assert any("qp" in m and "not UTF-8" in m for m in cb.messages), cb.messages
+    lib.fmi2FreeInstance(good)

@@ -293,6 +293,26 @@ def test_instantiation_cycles_leak_neither_memory_nor_sys_path(fmu_paths, name):
     assert slope < LEAK_BOUND, f"{name}: RSS grows {slope:.0f} B per cycle"
 
 
+#: Runs of the fresh-extraction test, steps per run, and the bound of its RSS growth per run (bytes; every run once
+#: kept its four binaries mapped: about 370 kB per run).
+FRESH_RUNS, FRESH_STEPS, FRESH_BOUND = 120, 10, 8192
+
+
+def test_runs_with_fresh_extractions_keep_no_binary_and_no_memory(fmu_paths):
+    """A process that runs the FMUs many times, each from a fresh extraction removed after the run (the API, a
+    script's loop, a sweep worker): no copy of any binary stays mapped after its run, the resident set stays flat,
+    and the FMUs' code still imports what it had not imported yet when the first run's folder is gone."""
+    proc = subprocess.run([sys.executable, "-m", "tests.fmus.fresh_runs", str(FRESH_RUNS), str(FRESH_STEPS),
+                           *map(str, fmu_paths.values())], capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads(proc.stdout.splitlines()[-1])
+    assert all(n <= 1 for _, _, copies in res["samples"] for n in copies.values()), res["samples"]
+    k, rss = np.array([s[:2] for s in res["samples"] if s[0] >= LEAK_WARMUP], dtype=float).T
+    slope = np.polyfit(k, rss, 1)[0]
+    assert slope < FRESH_BOUND, f"RSS grows {slope:.0f} B per run"
+    assert set(res["late_imports"]) == set(fmu_paths)
+
+
 def test_a_missing_requirement_is_reported_at_instantiation(c_host, archives, tmp_path):
     """A C host whose Python cannot import numpy: fmi2Instantiate returns NULL and the FMU says why and what to
     install, to the host's logger."""
