@@ -301,8 +301,8 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         # pythonfmu's own binaries and the files only they read (the slave module's name, its copy of the script)
         pythonfmu_only = {f"resources/{name}.py", "resources/slavemodule.txt"}
         version = ET.fromstring(xml).get("version") or ""
-        docs = {"documentation/index.html": documentation.index_html(model, ET.fromstring(xml).get("guid"),
-                                                                      version).encode("utf-8"),
+        docs = {"documentation/index.html": documentation.index_html(model, ET.fromstring(xml).get("guid"), version,
+                                                                      fmu_requirements()).encode("utf-8"),
                 "documentation/licenses/LICENSE.txt": documentation.license_text().encode("utf-8"),
                 "model.png": documentation.pictogram_png(model)}
         _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library, **docs,

@@ -34,6 +34,30 @@ def license_text() -> str:
     raise FileNotFoundError("the project's LICENSE is neither in the checkout nor in the installed distribution")
 
 
+#: Where the example set-up of a host without Python puts its Python environment (any folder the tool can read).
+HOST_VENV = "/opt/mwmr-python"
+#: The shared libpython of the example set-up: Debian 12's CPython 3.11 (the package ``libpython3.11``).
+HOST_LIBPYTHON = "/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0"
+
+
+def host_setup(requirements: list[str]) -> list[tuple[str, str]]:
+    """The set-up of a host without Python (a C tool, OMSimulator, the FMU Compliance Checker, libcosim's C++
+    tools) on another Linux x86-64 machine, as (what, shell command) steps for Debian 12: every FMU's page and the
+    README show it, and ``tests/fmus/test_embedding.py`` follows it in a mount namespace that hides the building
+    Python, every venv, the checkout and HOME."""
+    quoted = " ".join(f"'{r}'" for r in requirements)
+    return [
+        ("a Python 3.10 to 3.13 with its shared libpython (Debian: python3, python3-venv and libpython3.11)",
+         "apt-get install -y python3 python3-venv libpython3.11"),
+        ("a venv with the FMUs' requirements (the lines of resources/requirements.txt)",
+         f"python3 -m venv {HOST_VENV} && {HOST_VENV}/bin/pip install {quoted}"),
+        ("in the tool's environment (a GUI launcher may not pass the shell's on: set them where it starts): the "
+         "libpython, the venv's packages and a UTF-8 locale",
+         f"export MWMR_FMU_LIBPYTHON={HOST_LIBPYTHON} PYTHONPATH={HOST_VENV}/lib/python3.11/site-packages "
+         f"LANG=C.UTF-8"),
+    ]
+
+
 def _cell(text) -> str:
     return f"<td>{html.escape(str(text))}</td>"
 
@@ -47,8 +71,10 @@ def _example(model: Model) -> str:
             f"print(result[{outputs!r}][-1])\n")
 
 
-def index_html(model: Model, guid: str, version: str) -> str:
-    """``documentation/index.html`` of ``model``."""
+def index_html(model: Model, guid: str, version: str, requirements: list[str] = ()) -> str:
+    """``documentation/index.html`` of ``model`` (``requirements``: the lines of its requirements.txt)."""
+    setup = "\n".join(f"<li>{html.escape(what)}:<pre>{html.escape(cmd)}</pre></li>"
+                      for what, cmd in host_setup(list(requirements)))
     table = interface(model.name)
     rows = []
     for v in table.values():
@@ -88,11 +114,21 @@ A step the FMU cannot take within its own rule is refused with fmi2Discard and a
 </table>
 <p>Parameters are fixed: set them before or during initialisation mode; they are checked when it ends
 (fmi2ExitInitializationMode fails with a message naming the variable, its value and its range).</p>
-<h2>What the host needs</h2>
-<p>A Python 3.10 to 3.13 with the packages of <code>resources/requirements.txt</code>. A Python host (FMPy,
-libcosimpy) runs the FMU in its own interpreter; a host without Python needs no set-up on the machine that built
-the FMU (the binary loads the libpython recorded in <code>resources/mwmr_python.txt</code>), elsewhere set
-<code>MWMR_FMU_LIBPYTHON</code> to a shared libpython. A missing package is reported by fmi2Instantiate.</p>
+<h2>What a host needs</h2>
+<p>A Python 3.10 to 3.13 with the packages of <code>resources/requirements.txt</code>
+(<code>{e(" ".join(requirements))}</code>). A Python host (FMPy, libcosimpy, ecospy) runs the FMU in its own
+interpreter: <code>pip install</code> them there. A host without Python on the machine that built the FMU needs no
+set-up (the binary loads the libpython recorded in <code>resources/mwmr_python.txt</code>). On another machine
+(Linux x86-64; the commands for Debian 12):</p>
+<ol>
+{setup}
+</ol>
+<p>The variables: <code>MWMR_FMU_LIBPYTHON</code> names the shared libpython to load (a host that has loaded one
+already uses that one); <code>PYTHONPATH</code> the folder of the packages, when they are not in that Python's own
+site-packages; <code>PYTHONHOME</code> that Python's prefix, only when its standard library is not at
+<code>&lt;prefix&gt;/lib/python3.X</code> beside <code>&lt;prefix&gt;/lib/libpython3.X.so</code>. The interpreter the
+FMU starts runs in UTF-8 mode without the user's site folder. When something is missing, fmi2Instantiate returns
+NULL and its message names the FMU, the cause and what to install or set.</p>
 <h2>A minimal FMPy example</h2>
 <pre>{e(_example(model))}</pre>
 <h2>License</h2>

@@ -337,3 +337,98 @@ def test_messages_name_the_real_cause(archives):
     assert lib.fmi2SetString(good, vr, 1, value) == 3  # fmi2Error, not an exception in the C-API
     assert any("qp" in m and "not UTF-8" in m for m in cb.messages), cb.messages
     lib.fmi2FreeInstance(good)
+
+
+FMPY_HOST = textwrap.dedent("""
+    # the C host's sequence through plain FMPy, in the host venv of the second machine (nothing of the project)
+    import sys
+    from fmpy.fmi2 import FMU2Slave
+    n = int(sys.argv[1])
+    args = sys.argv[2:]
+    for i in range(0, len(args), 6):
+        binary, model, guid, uri, step, vrs = args[i:i + 6]
+        unzip = uri[len("file://"):].rsplit("/resources", 1)[0]
+        from urllib.parse import unquote
+        s = FMU2Slave(guid=guid, unzipDirectory=unquote(unzip), modelIdentifier=model, instanceName=model)
+        s.instantiate()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        vr = [int(v) for v in vrs.split(",")]
+        h = float(step)
+        for k in range(n + 1):
+            if k:
+                s.doStep((k - 1) * h, h)
+            print(",".join([model, repr(k * h)] + [repr(x) for x in s.getReal(vr)]))
+        s.terminate()
+        s.freeInstance()
+""")
+
+
+@pytest.fixture(scope="module")
+def second_machine(tmp_path_factory):
+    """Another machine, imitated on this one: the host set-up of the FMUs' documentation (a venv of Debian's
+    Python with the requirements, and FMPy for the Python host), and a runner of commands in a mount namespace in
+    which the building interpreter's prefix, every venv, the checkout and HOME are hidden, with an empty
+    environment but the documented variables."""
+    from fmus.build import fmu_requirements
+    from fmus.documentation import HOST_LIBPYTHON, HOST_VENV, host_setup
+
+    debian = Path("/usr/bin/python3")
+    if os.geteuid() != 0 or not shutil.which("unshare") or not debian.is_file() or not Path(HOST_LIBPYTHON).is_file():
+        pytest.skip("needs root, unshare, Debian's python3 and libpython3.11 (apt-get install libpython3.11)")
+    version = subprocess.run([str(debian), "-c", "import sys; print(sys.version_info[1])"], capture_output=True,
+                             text=True).stdout.strip()
+    if version != "11":
+        pytest.skip(f"the documented set-up is Debian 12's Python 3.11; /usr/bin/python3 is 3.{version}")
+    folder = tmp_path_factory.mktemp("second-machine")
+    venv = folder / "mwmr-python"
+    steps = host_setup(fmu_requirements())
+    make_venv = steps[1][1].replace(HOST_VENV, str(venv))  # the documented command, in a folder of the test's
+    done = subprocess.run(f"{make_venv} fmpy --quiet", shell=True, capture_output=True, text=True, timeout=900,
+                          env={**os.environ, "PATH": f"{debian.parent}:/bin"})  # python3: Debian's
+    if done.returncode != 0:
+        pytest.skip(f"the host venv cannot be made here (no registry?): {done.stderr[-500:]}")
+    exports = steps[2][1].removeprefix("export ").replace(HOST_VENV, str(venv)).split()
+    env = dict(item.split("=", 1) for item in exports)
+    empty = folder / "empty"
+    empty.mkdir()
+    hidden = []
+    for p in sorted({Path.home(), Path(sys.base_prefix), Path(sys.prefix), ROOT, Path(sysconfig.get_paths()["purelib"])}):
+        if p.exists() and not any(p.is_relative_to(h) for h in hidden):
+            hidden.append(p)
+    mounts = " && ".join(f"mount --bind {empty} '{h}'" for h in hidden)
+
+    def run(cmd: list[str]):
+        script = f"mount --make-rprivate / && {mounts} && exec \"$@\""
+        env_args = ["env", "-i", "PATH=/usr/bin:/bin", *(f"{k}={v}" for k, v in env.items())]
+        return subprocess.run(["unshare", "-m", "--", "sh", "-c", script, "sh", *env_args, *cmd],
+                              capture_output=True, text=True, timeout=600)
+
+    probe = run(["sh", "-c", " && ".join(f"[ -z \"$(ls -A '{h}')\" ]" for h in hidden)])  # each one empty
+    if probe.returncode != 0:
+        pytest.skip(f"mount namespaces are not available here: {probe.stderr[-300:]}")
+    return run, venv, hidden
+
+
+def test_the_documented_set_up_runs_the_fmus_on_a_second_machine(second_machine, c_host, archives):  # noqa: F811
+    """What the FMUs' documentation says a host without Python needs, and nothing of this machine's Python: the C
+    host of the tests and FMPy (in that venv) both match the in-process run to 1e-12."""
+    from .test_native import _fmpy_reference
+
+    run, venv, hidden = second_machine
+    spec = [a for name in FMU_NAMES for a in _spec(archives[name])[0]]
+    c = run([str(c_host), str(HOST_STEPS), *spec])
+    assert c.returncode == 0, c.stderr[-3000:]
+    script = Path(str(c_host) + "-fmpy.py")
+    script.write_text(FMPY_HOST)
+    py = run([str(venv / "bin" / "python"), str(script), str(HOST_STEPS), *spec])
+    assert py.returncode == 0, py.stderr[-3000:]
+    for out in (c.stdout, py.stdout):
+        lines = [line.split(",") for line in out.splitlines()]
+        for name in FMU_NAMES:
+            got = np.array([row[1:] for row in lines if row[0] == name], dtype=float)
+            _, outputs = _spec(archives[name])
+            expected = _fmpy_reference(archives[name], outputs)
+            assert got.shape == expected.shape, name
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12, err_msg=name)
