@@ -112,8 +112,8 @@ static mwmr_status failed(mwmr_slave *s, const char *op) {
     char *e = mwmr_python_error(s->py, &interrupted);
     drain(s);
     if (interrupted) {
-        logf_(s, MWMR_INTERRUPTED, "%s interrupted (KeyboardInterrupt: a Ctrl-C or SIGINT reached the FMU's code); "
-                                   "the instance's computation is incomplete", op);
+        logf_(s, MWMR_INTERRUPTED, "%s " MWMR_INTERRUPTED_TEXT ": a Ctrl-C or SIGINT reached the FMU's code); the "
+                                   "instance's computation is incomplete", op);
         mwmr_python_hand_back_interrupt(s->py);
     } else {
         logf_(s, MWMR_ERROR, "%s: %s", op, e ? e : "the Python call failed");

@@ -35,7 +35,6 @@ static const char *bind_all(void *lib) {
         memcpy(&api_.name, &f_, sizeof api_.name);          \
     } while (0)
     BIND(Py_IsInitialized);
-    BIND(Py_GetVersion);
     BIND(Py_InitializeEx);
     BIND(PyEval_SaveThread);
     BIND(PyGILState_Ensure);

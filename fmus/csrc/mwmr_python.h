@@ -22,7 +22,6 @@ typedef intptr_t mwmr_ssize; /* Py_ssize_t: a signed integer of the size of a po
 
 typedef struct {
     int (*Py_IsInitialized)(void);
-    const char *(*Py_GetVersion)(void);
     void (*Py_InitializeEx)(int);
     void *(*PyEval_SaveThread)(void);
     int (*PyGILState_Ensure)(void);

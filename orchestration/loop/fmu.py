@@ -20,6 +20,7 @@ the FMU sent.
 from __future__ import annotations
 
 import shutil
+import signal
 import tempfile
 import weakref
 import zipfile
@@ -187,7 +188,7 @@ class FMUComponent:
         try:
             result = fn(*args)
         except FMICallException as exc:
-            raise ComponentError(self.name, call, self.time, status_name(exc.status), self.messages) from None
+            raise self._failure(call, status_name(exc.status), seen) from None
         except Exception as exc:
             raise ComponentError(self.name, call, self.time, type(exc).__name__ + f" ({exc})", self.messages) from None
         self._raise_if_logged_error(call, seen)
@@ -304,8 +305,19 @@ class FMUComponent:
 
     def _status(self, call: str, status: int, seen: int) -> None:
         if status > 1:  # worse than fmi2Warning
-            raise ComponentError(self.name, call, self.time, status_name(status), self.messages)
+            raise self._failure(call, status_name(status), seen)
         self._raise_if_logged_error(call, seen)
+
+    def _failure(self, call: str, status: str, seen: int) -> Exception:
+        """The exception of a failed call: :class:`ComponentError`, or :class:`Interrupted` when the FMU says a
+        KeyboardInterrupt in its code failed the call (a Ctrl-C: the run is interrupted, not failed)."""
+        from fmus.native import INTERRUPTED_TEXT
+        from orchestration.results.status import Interrupted
+
+        new = self.messages[len(self.messages) - min(self._n_logged - seen, len(self.messages)):]
+        if any(INTERRUPTED_TEXT in m for m in new):
+            return Interrupted(signal.SIGINT, self.time if self.time is not None else 0.0)
+        return ComponentError(self.name, call, self.time, status, self.messages)
 
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
         """fmi2SetReal(inputs) + fmi2DoStep(t, h) + fmi2GetReal(outputs) through the bound buffers; the array

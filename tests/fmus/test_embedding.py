@@ -432,3 +432,48 @@ def test_the_documented_set_up_runs_the_fmus_on_a_second_machine(second_machine,
             expected = _fmpy_reference(archives[name], outputs)
             assert got.shape == expected.shape, name
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12, err_msg=name)
+
+
+RUN_INTERRUPTED_SCRIPT = textwrap.dedent("""
+    import sys
+    import mwmr_blocks.plant
+    from orchestration import api as mwmr
+    from fmus.build import private_package, source_hash
+
+    fmu_dir = sys.argv[1]
+    system = mwmr.scenario("paper").with_overrides(stop_time=1.0)
+    try:
+        for run in range(3):
+            if run == 1:  # the second run's plant FMU meets a Ctrl-C inside its code (Python's default handler)
+                plant = sys.modules[private_package("MecanumPlant", source_hash()) + ".mwmr_blocks.plant"].Plant
+                update = plant.update
+                def ctrl_c(*args, **kwargs):
+                    raise KeyboardInterrupt
+                plant.update = ctrl_c
+            result = mwmr.run(system, engine="fmpy", fmu_dir=fmu_dir, progress=False)
+            if run == 1:
+                plant.update = update
+            print("run", run, result.status.status, result.status.message, flush=True)
+    except KeyboardInterrupt:
+        print("KeyboardInterrupt stopped the script", flush=True)
+        sys.exit(130)
+""")
+
+
+def test_a_ctrl_c_inside_an_fmu_interrupts_the_run(fmu_paths, tmp_path):
+    """Through the API's FMU engine: the run that met the Ctrl-C inside an FMU's code is interrupted (not failed:
+    fmi2DoStep: KeyboardInterrupt), as a Ctrl-C anywhere in a run outside stop_on_signals is (the API returns the
+    interrupted result), or the interrupt stops the script; it never leaks into the next run."""
+    script = tmp_path / "runs.py"
+    script.write_text(RUN_INTERRUPTED_SCRIPT)
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    proc = subprocess.run([sys.executable, str(script), str(fmu_dir)], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
+    lines = proc.stdout.splitlines()
+    assert lines and lines[0].startswith("run 0 ok"), (proc.stdout, proc.stderr[-2000:])
+    assert not any(line.startswith("run 1 failed") for line in lines), proc.stdout
+    if proc.returncode == 130:
+        assert lines[-1] == "KeyboardInterrupt stopped the script", proc.stdout
+    else:
+        assert proc.returncode == 0 and lines[1].startswith("run 1 interrupted interrupted by SIGINT"), proc.stdout
+        assert lines[2].startswith("run 2 ok"), proc.stdout
