@@ -477,3 +477,13 @@ def test_a_ctrl_c_inside_an_fmu_interrupts_the_run(fmu_paths, tmp_path):
     else:
         assert proc.returncode == 0 and lines[1].startswith("run 1 interrupted interrupted by SIGINT"), proc.stdout
         assert lines[2].startswith("run 2 ok"), proc.stdout
+
+
+def test_the_readme_shows_the_documented_set_up():
+    """The README's steps for a host without Python on another machine are the FMUs' own (one table)."""
+    from fmus.build import fmu_requirements
+    from fmus.documentation import host_setup
+
+    readme = (ROOT / "README.md").read_text()
+    for _, command in host_setup(fmu_requirements()):
+        assert f"    {command}\n" in readme, command
