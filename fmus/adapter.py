@@ -188,7 +188,7 @@ class BlockSlave(Fmi2Slave):
         self._state, self._out = state, out if type(out) is list else list(out)
         if note is not None:  # the block's diagnostic (a failed QP and its fallback, say)
             self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
-        return self._interface_outputs(self._out)
+        return self._out if self._out_as_is else self._interface_outputs(self._out)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         """pythonfmu's step (its ``Fmi2Slave`` API; the native layer calls :meth:`step`)."""

@@ -91,14 +91,14 @@ def test_export_ssp_never_leaves_a_truncated_archive(tmp_path, fmu_paths, monkey
     out = tmp_path / "paper.ssp"
     export_ssp(paper(), out, fmu_dir)
     before = out.read_bytes()
-    real_write = zipfile.ZipFile.write
+    real_writestr = zipfile.ZipFile.writestr
 
-    def full_disk(self, filename, arcname=None, *args, **kwargs):
-        if str(arcname).endswith("WheelController.fmu"):
+    def full_disk(self, info, data, *args, **kwargs):
+        if str(getattr(info, "filename", info)).endswith("WheelController.fmu"):
             raise OSError(28, "No space left on device")
-        return real_write(self, filename, arcname, *args, **kwargs)
+        return real_writestr(self, info, data, *args, **kwargs)
 
-    monkeypatch.setattr(zipfile.ZipFile, "write", full_disk)
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", full_disk)
     with pytest.raises(OSError, match="No space left"):
         export_ssp(paper().with_overrides(stop_time=5.0), out, fmu_dir)
     assert out.read_bytes() == before and zipfile.ZipFile(out).testzip() is None
