@@ -28,7 +28,8 @@ def _import_package(resources: str, package: str):
     spec = importlib.util.spec_from_file_location(package, f"{folder}/__init__.py",
                                                   submodule_search_locations=[folder])
     if spec is None or spec.loader is None:
-        raise ImportError(f"the FMU's code is missing: {folder}/__init__.py")
+        raise ImportError(f"the FMU's code resources/{package}/__init__.py is missing (an incomplete extraction of "
+                          f"the .fmu?)")
     module = importlib.util.module_from_spec(spec)
     sys.modules[package] = module
     try:
