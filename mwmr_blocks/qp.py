@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import signal
 import time
 from dataclasses import dataclass, field, replace
 
@@ -269,6 +270,26 @@ def _pattern(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: OSQP's texts of its two usable statuses (read from the solver only for the others).
 OSQP_STATUS_TEXT = {1: "solved", 2: "solved inaccurate"}
+#: OSQP's status of a solve its own SIGINT listener stopped (OSQP_SIGINT): the wheels are built with that listener,
+#: which holds SIGINT for the duration of every solve, so Python's handler never sees a Ctrl-C that arrives then.
+OSQP_INTERRUPTED = 10
+#: The signal OSQP's listener takes, held in the solving thread for the duration of each solve.
+_HELD = frozenset({signal.SIGINT})
+
+
+def _solve_holding_sigint(solver) -> None:
+    """``solver.solve()`` with SIGINT held: OSQP's listener never takes it (it would end the solve "interrupted",
+    print "Solver interrupted" to stdout and keep the signal from Python's handler); a SIGINT that arrives during the
+    solve is delivered when the mask is restored, to Python's handler (the run's stop request, or a
+    KeyboardInterrupt raised here), and the solve is complete.  Measured: 4.3 us per solve for the two mask changes
+    (about 0.6 % of the paper scenario's stepping loop; BENCHMARKS.md)."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        solver.solve()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 #: Iterations between OSQP's rho adaptations (fixed for reproducibility).
 OSQP_RHO_INTERVAL = 25
 
@@ -363,7 +384,15 @@ class OSQPBackend(QPBackend):
         y0 = dual0 if dual0.shape == (m,) else np.zeros(m)
         s.warm_start(x0, y0)
         solve_start = time.perf_counter()
-        s.solve()
+        _solve_holding_sigint(s)
+        while int(s.info.status_val) == OSQP_INTERRUPTED:
+            # a SIGINT that OSQP's listener took all the same (delivered to another thread of the process while
+            # the listener was installed): handed to Python's handler, then the same solve again from the same
+            # start, so that this sample is the one an uninterrupted solve gives
+            signal.raise_signal(signal.SIGINT)
+            s.update_rho(self.rho)
+            s.warm_start(x0, y0)
+            _solve_holding_sigint(s)
         solver_time = time.perf_counter() - solve_start
         elapsed = time.perf_counter() - start
         info = s.info

@@ -1,0 +1,103 @@
+"""A Ctrl-C that arrives while third-party code runs is honoured: inside an OSQP solve (whose own SIGINT listener
+takes the signal and returns "interrupted") the run still ends interrupted, with every recorded row as an
+uninterrupted run has it, never a failed-QP sample and exit 0.  The signal is placed inside a solve
+deterministically: for OSQP by an LD_PRELOAD shim that raises SIGINT when OSQP installs its listener for the k-th
+time (tests/blocks/csrc/sigint_in_solve.c); for every back end by a stand-in that raises it inside the solve."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mwmr_blocks import qp as qp_module
+from orchestration import api as mwmr
+from orchestration import interrupt
+
+from ..helpers import EXCLUDED
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIM = ROOT / "tests" / "blocks" / "csrc" / "sigint_in_solve.c"
+#: The solve (counted over the run's MPCs) inside which the signal arrives, and the run's length (the paper's one MPC
+#: solves every 0.1 s); the same for the stand-in.
+AT_SOLVE, STOP_TIME = 25, 4.0
+STAND_IN_AT_SOLVE, STAND_IN_STOP_TIME = 5, 1.0
+
+
+@pytest.fixture(scope="module")
+def shim(tmp_path_factory):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("gcc is not installed: the shim cannot be compiled")
+    out = tmp_path_factory.mktemp("shim") / "libsigint_in_solve.so"
+    subprocess.run([gcc, "-shared", "-fPIC", "-O1", "-Wall", "-Werror", "-o", str(out), str(SHIM), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    return out
+
+
+def _rows(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    keep = [i for i, c in enumerate(rows[0]) if not c.endswith(EXCLUDED)]
+    return [rows[0][i] for i in keep], np.array([[float(r[i]) for i in keep] for r in rows[1:]])
+
+
+def _cli(engine, out, fmu_dir, env=None):
+    cmd = [sys.executable, "-m", "orchestration.cli", "run", "paper", "--engine", engine, "--stop-time",
+           str(STOP_TIME), "--no-figures", "--quiet", "--out", str(out), "--fmu-dir", str(fmu_dir)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600, env=env)
+
+
+@pytest.mark.parametrize("engine", ["direct", "fmpy"])
+def test_a_sigint_inside_an_osqp_solve_interrupts_the_run(shim, engine, fmu_paths, tmp_path):
+    import os
+
+    fmu_dir = next(iter(fmu_paths.values())).parent
+    reference = _cli(engine, tmp_path / "reference", fmu_dir)
+    assert reference.returncode == 0, reference.stderr[-2000:]
+    env = {**os.environ, "LD_PRELOAD": str(shim), "MWMR_SIGINT_AT_SOLVE": str(AT_SOLVE)}
+    proc = _cli(engine, tmp_path / "interrupted", fmu_dir, env)
+    assert proc.returncode == 130, (proc.returncode, proc.stdout[-1000:], proc.stderr[-2000:])
+    assert "Traceback" not in proc.stderr and "Solver interrupted" not in proc.stdout
+    status = json.loads((tmp_path / "interrupted" / "run.json").read_text())["status"]
+    assert status["status"] == "interrupted" and status["signal"] == "SIGINT", status
+    names, got = _rows(tmp_path / "interrupted" / "results.csv")
+    ref_names, ref = _rows(tmp_path / "reference" / "results.csv")
+    assert names == ref_names and 1 < len(got) < len(ref)
+    assert np.array_equal(got, ref[:len(got)])  # every recorded row as the uninterrupted run has it
+    if "qp_status" in " ".join(names):  # and no sample fell back to a failed QP's du = 0
+        cols = [i for i, n in enumerate(names) if n.endswith("qp_status")]
+        assert (got[:, cols] != qp_module.STATUS_FAILED).all()
+
+
+@pytest.mark.parametrize("backend", list(qp_module.BACKENDS))
+def test_a_sigint_inside_any_back_ends_solve_interrupts_the_run(backend, monkeypatch):
+    """The stand-in: the back end's solve raises SIGINT inside itself at its STAND_IN_AT_SOLVE-th call, within the run's
+    stop request (as the command line runs); the run ends interrupted with the rows of an uninterrupted run."""
+    pytest.importorskip({"cvxpy": "cvxpy", "daqp": "daqp"}.get(backend, "numpy"))
+    system = mwmr.scenario("paper").with_qp(backend).with_overrides(stop_time=STAND_IN_STOP_TIME)
+    reference = mwmr.run(system, engine="direct", progress=False)
+    assert reference.status.ok, reference.status.message
+    cls = qp_module.BACKENDS[backend]
+    original, calls = cls.solve, [0]
+
+    def solve(self, *args, **kwargs):
+        calls[0] += 1
+        if calls[0] == STAND_IN_AT_SOLVE:
+            signal.raise_signal(signal.SIGINT)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(cls, "solve", solve)
+    with interrupt.stop_on_signals():
+        result = mwmr.run(system, engine="direct", progress=False)
+    assert result.status.status == "interrupted", result.status.message
+    got, ref = result.to_numpy(), reference.to_numpy()
+    keep = [0] + [1 + i for i, c in enumerate(result.columns) if not c.endswith(EXCLUDED)]
+    assert 1 < len(got) < len(ref) and np.array_equal(got[:, keep], ref[:len(got)][:, keep])
