@@ -11,14 +11,20 @@ nothing, which a context manager that discards on error cannot do.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
+import threading
 from pathlib import Path
 from typing import IO, Iterator
 
+_calls = itertools.count()  # (next() on it is atomic under the GIL)
+
 
 def temporary_name(path: Path) -> Path:
-    """``.<name>.<pid>.tmp`` beside ``path``: the same file system, so the rename into place is atomic."""
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    """``.<name>.<pid>.<thread>.<call>.tmp`` beside ``path``: the same file system, so the rename into place is
+    atomic, and a name of its own for every process, thread and call (two threads writing the same file never
+    write into one temporary file)."""
+    return path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.{next(_calls)}.tmp")
 
 
 def temporary_pattern(name: str) -> str:

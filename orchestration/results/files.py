@@ -152,10 +152,17 @@ def load_run(out_dir: Path | str):
 def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: bool = True) -> dict:
     """Write ``results.csv``, ``metrics.json``, ``figures/`` (:func:`orchestration.results.figures.run_figures`) and,
     last, ``run.json`` into ``out_dir``, each under a temporary name renamed into place, after removing the
-    previous run's files; ``run.json`` names the run (``run_id``) and the files that belong to it.  Returns
-    the metrics."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    previous run's files; ``run.json`` names the run (``run_id``) and the files that belong to it.  All of it under
+    the folder's lock (:func:`orchestration.results.outdir.held`: a second writer into the same folder at the same
+    time, another process or another thread, is refused with FolderInUse, so a folder never mixes two runs).
+    Returns the metrics."""
+    from orchestration.results import outdir
+
+    with outdir.held(out_dir) as out:
+        return _write_run(result, out, extra, figures)
+
+
+def _write_run(result, out: Path, extra: dict | None, figures: bool) -> dict:
     clear_run(out, ("run.json", "metrics.json", "figures"))  # the previous run's (results.csv: replaced below)
     run_id = uuid.uuid4().hex
     if getattr(result, "csv_path", None) != out / "results.csv":  # not streamed there by the master

@@ -13,9 +13,13 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import threading
 from pathlib import Path
 
 LOCK_NAME = ".mwmr-run.lock"
+#: The folders whose lock this process holds, and the thread that holds each (:func:`held`).
+_HELD: dict[Path, int] = {}
+_HELD_GUARD = threading.Lock()
 
 
 class OutputFolderError(ValueError):
@@ -104,13 +108,33 @@ def locked(folder: Path, name: str = LOCK_NAME):
     """Hold the lock ``folder/name`` while the block runs (FolderInUse if another live process holds it); the
     lock file is removed at the end."""
     lock = folder / name
-    fd = _take_lock(folder, lock)
+    fd = _take_lock(folder, lock)  # (another thread of this process holding it is refused too: flock is per open)
+    key = folder.resolve()
+    with _HELD_GUARD:
+        _HELD[key] = threading.get_ident()
     try:
         yield folder
     finally:
+        with _HELD_GUARD:
+            _HELD.pop(key, None)
         with contextlib.suppress(FileNotFoundError):
             lock.unlink()  # (while still locked: a claim that opened it meanwhile sees another inode and retries)
         os.close(fd)
+
+
+@contextlib.contextmanager
+def held(folder: Path | str):
+    """The folder's lock for the block: already held by this thread (a writer inside :func:`claim`), or taken now
+    (FolderInUse if another process or another thread of this one holds it).  Every writer of a run folder writes
+    under it."""
+    folder = check(Path(folder))
+    with _HELD_GUARD:
+        mine = _HELD.get(folder.resolve()) == threading.get_ident()
+    if mine:
+        yield folder
+    else:
+        with locked(folder):
+            yield folder
 
 
 @contextlib.contextmanager

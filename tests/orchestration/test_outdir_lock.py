@@ -3,6 +3,7 @@ over and said so, a lock path that is no file refused without hanging."""
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import subprocess
@@ -64,3 +65,48 @@ def test_a_lock_path_that_is_no_file_is_refused_at_once(tmp_path, kind):
         with outdir.claim(tmp_path):
             pass
     assert time.monotonic() - start < 5
+
+
+def test_threads_writing_runs_into_one_folder_never_mix_them(tmp_path):
+    """Eight threads call write_run into one folder at the same moment: each one either writes a whole run or is
+    refused (FolderInUse), at least one wins, and what the folder holds is one run (run.json, metrics.json and
+    results.csv of the same run); temporary names are unique per thread and call."""
+    import threading
+
+    from orchestration import api as mwmr
+    from orchestration.atomic import temporary_name
+    from orchestration.results.outdir import FolderInUse
+
+    base = mwmr.run(mwmr.scenario("paper").with_overrides(stop_time=2.0), engine="direct", progress=False)
+    results = []
+    for k in range(8):  # eight distinct runs: the rows cut at a different length each
+        r = mwmr.run(mwmr.scenario("paper").with_overrides(stop_time=0.5 + 0.1 * k), engine="direct", progress=False)
+        results.append(r)
+    out = tmp_path / "shared"
+    barrier = threading.Barrier(len(results))
+    outcome = [None] * len(results)
+
+    def write(k):
+        barrier.wait()
+        try:
+            mwmr.write_run(results[k], out, figures=False)
+            outcome[k] = "wrote"
+        except FolderInUse:
+            outcome[k] = "refused"
+        except Exception as exc:  # noqa: BLE001 - anything else is the failure this test looks for
+            outcome[k] = f"{type(exc).__name__}: {exc}"
+
+    threads = [threading.Thread(target=write, args=(k,)) for k in range(len(results))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert set(outcome) <= {"wrote", "refused"} and "wrote" in outcome, outcome
+    run_json = json.loads((out / "run.json").read_text())
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert run_json["run_id"] == metrics["run_id"]
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) - 1 == run_json["status"]["steps_done"] + 1  # the header, the initial row, one per step
+    assert not list(out.glob(".*.tmp"))
+    names = {temporary_name(out / "results.csv") for _ in range(3)}
+    assert len(names) == 3 and base.status.ok
