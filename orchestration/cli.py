@@ -517,15 +517,20 @@ def _raise_terminated(signum, frame):
 
 
 def main(argv: list[str] | None = None) -> int:
-    # the command line draws into files only: the Agg backend, unless the user chose one with MPLBACKEND (the
-    # library modules leave the backend alone, so that a notebook keeps its inline figures; the environment is left
-    # alone too, so that what this process starts, a notebook kernel say, chooses its own)
-    if "MPLBACKEND" not in os.environ:
-        import matplotlib
+    from orchestration.interrupt import exit_code, held_while_starting, in_main_thread
 
-        matplotlib.use("Agg")
-    args = make_parser().parse_args(argv)
-    from orchestration.interrupt import exit_code, in_main_thread
+    with held_while_starting() as early:  # a Ctrl-C during the start-up: honoured, once nothing is half done
+        # the command line draws into files only: the Agg backend, unless the user chose one with MPLBACKEND (the
+        # library modules leave the backend alone, so that a notebook keeps its inline figures; the environment is
+        # left alone too, so that what this process starts, a notebook kernel say, chooses its own)
+        if "MPLBACKEND" not in os.environ:
+            import matplotlib
+
+            matplotlib.use("Agg")
+        args = make_parser().parse_args(argv)
+    if early:
+        print(f"mwmr: interrupted by {signal.Signals(early[0]).name} while starting; nothing was run", file=sys.stderr)
+        return exit_code(early[0])
 
     previous = signal.getsignal(signal.SIGTERM)
     if in_main_thread():

@@ -42,6 +42,24 @@ def _handler(signum, frame) -> None:
 
 
 @contextlib.contextmanager
+def held_while_starting():
+    """Flag-only handlers for SIGINT and SIGTERM while a command starts (its imports, some of them compiled modules
+    whose initialisation a KeyboardInterrupt would break or that would swallow it, and its argument parsing); yields
+    a list that holds the signal received meanwhile, if any, when the block ends.  The previous handlers are back
+    after the block, so the command itself sees a Ctrl-C as usual (main thread only; elsewhere a no-op)."""
+    got: list[int] = []
+    if not in_main_thread():
+        yield got
+        return
+    previous = {s: signal.signal(s, lambda signum, frame: got or got.append(signum)) for s in SIGNALS}
+    try:
+        yield got
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
 def stop_on_signals():
     """Turn SIGINT and SIGTERM into a stop request for the duration of the block (a no-op outside the main
     thread, where Python cannot install signal handlers)."""

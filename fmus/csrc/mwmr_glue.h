@@ -47,7 +47,7 @@ int mwmr_continues(double t, double t_next, double h);
 /* The glue's own fields of an FMU state, saved with the slave's state and written in the serialized header. */
 typedef struct {
     int32_t fsm;     /* the glue's state machine state */
-    int32_t setup_done, stop_defined, inputs_set;
+    int32_t setup_done, stop_defined, reserved; /* (reserved: 0, the doubles aligned) */
     double start_time, stop_time, t_next, last_time;
 } mwmr_glue_fields;
 

@@ -101,3 +101,33 @@ def test_a_sigint_inside_any_back_ends_solve_interrupts_the_run(backend, monkeyp
     got, ref = result.to_numpy(), reference.to_numpy()
     keep = [0] + [1 + i for i, c in enumerate(result.columns) if not c.endswith(EXCLUDED)]
     assert 1 < len(got) < len(ref) and np.array_equal(got[:, keep], ref[:len(got)][:, keep])
+
+
+STARTUP_HOOK = """
+import os, signal, sys
+
+class _SignalAtImport:  # raises the signal when the command line first imports matplotlib (its start-up)
+    done = False
+    def find_spec(self, name, path=None, target=None):
+        if name == "matplotlib" and not self.done:
+            self.done = True
+            os.kill(os.getpid(), signal.{name})
+        return None
+
+sys.meta_path.insert(0, _SignalAtImport())
+"""
+
+
+@pytest.mark.parametrize("name, code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_a_signal_during_the_start_up_imports_ends_the_command_cleanly(name, code, tmp_path):
+    import os
+
+    (tmp_path / "sitecustomize.py").write_text(STARTUP_HOOK.replace("{name}", name))
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), str(ROOT), env.get("PYTHONPATH", "")])
+    proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "0.1",
+                           "--no-figures", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          cwd=ROOT, env=env, timeout=300)
+    assert proc.returncode == code, (proc.returncode, proc.stderr[-2000:])
+    assert "Traceback" not in proc.stderr and f"interrupted by {name} while starting" in proc.stderr
+    assert not (tmp_path / "out" / "run.json").exists()
