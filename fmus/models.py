@@ -66,8 +66,10 @@ class Group:
 KINEMATIC_ROBOT = ("R", "L", "l")
 
 
-def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
-    """The FMU parameters of ``groups``, in a stable order."""
+@functools.lru_cache(maxsize=None)
+def parameter_vars(groups: tuple[Group, ...]) -> tuple[ParamVar, ...]:
+    """The FMU parameters of ``groups``, in a stable order (made once per model: a formation's validation asks
+    for them per component)."""
     out: list[ParamVar] = []
     for g in groups:
         for f in dataclasses.fields(g.cls):
@@ -87,7 +89,7 @@ def parameter_vars(groups: tuple[Group, ...]) -> list[ParamVar]:
                 unit = "" if kind == "string" else (meta["unit"] or "1")
                 out.append(ParamVar(f"{g.prefix}{f.name}", g.key, f.name, None, kind, default, unit, doc,
                                     meta["lo"], meta["hi"], range_text(meta)))
-    return out
+    return tuple(out)
 
 
 def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str, Params]:
@@ -108,10 +110,38 @@ def group_params(groups: tuple[Group, ...], values: dict[str, Any]) -> dict[str,
     out = {}
     for g in groups:
         try:
-            out[g.key] = g.cls(**kwargs[g.key])
+            out[g.key] = _validated(g.cls, tuple((k, _typed(v)) for k, v in kwargs[g.key].items()))
         except ParameterError as exc:
             raise named_error(pvars, g.key, exc) from None
+        except TypeError:  # an unhashable value: validated without the cache (and named by it)
+            try:
+                out[g.key] = g.cls(**kwargs[g.key])
+            except ParameterError as exc:
+                raise named_error(pvars, g.key, exc) from None
     return out
+
+
+#: Distinct parameter sets kept validated (a formation of thousands of followers repeats most of its groups).
+VALIDATED_CACHE = 4096
+
+
+def _typed(value):
+    """A hashable key of a parameter value that tells 1 from 1.0 and True (each element of a vector too)."""
+    if isinstance(value, list):
+        return ("list", tuple(_typed(v) for v in value))
+    return (type(value).__name__, value)
+
+
+def _untyped(key):
+    kind, value = key
+    return [_untyped(v) for v in value] if kind == "list" else value
+
+
+@functools.lru_cache(maxsize=VALIDATED_CACHE)
+def _validated(cls: type, items: tuple) -> Params:
+    """``cls(**values)``, validated once per distinct value (the dataclasses are frozen: one instance serves every
+    component that has those values)."""
+    return cls(**{k: _untyped(v) for k, v in items})
 
 
 def named_error(pvars: list[ParamVar], group: str, exc: ParameterError) -> ParameterError:

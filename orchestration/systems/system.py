@@ -39,6 +39,8 @@ outputs at t + r h (what OSP libcosim does; for r = 1 the two schemes differ by 
 
 from __future__ import annotations
 
+import collections
+
 import dataclasses
 import math
 import tomllib
@@ -252,8 +254,6 @@ def _fail(system: System, entry: str, what: str) -> None:
 def validate(system: System) -> None:
     """Check names, parameters (name and type), steps, connections (existence, direction, units)."""
     from fmus import FMU_NAMES
-    from fmus.models import StepError
-    from fmus.models import model as fmu_model
 
     if system.coupling not in COUPLINGS:
         _fail(system, "system.coupling", f"{system.coupling!r} is not one of {', '.join(COUPLINGS)}")
@@ -276,15 +276,27 @@ def validate(system: System) -> None:
     names = [c.name for c in system.components]
     if not names:
         _fail(system, "components", "no component")
+    # linear in the number of components and connections: each component found by name in one index, each model's
+    # interface made once, each distinct (model, parameters, step) checked once (a formation repeats them)
+    counts = collections.Counter(names)
+    by_name = {c.name: c for c in system.components}
+    interfaces: dict[str, dict] = {}
+
+    def iface(fmu: str) -> dict:
+        if fmu not in interfaces:
+            interfaces[fmu] = interface(fmu)
+        return interfaces[fmu]
+
+    checked: dict[tuple, str | None] = {}
     for c in system.components:
         entry = f"component {c.name!r}"
-        if names.count(c.name) > 1:
+        if counts[c.name] > 1:
             _fail(system, entry, "the name is used twice")
         if not c.name.isidentifier():
             _fail(system, entry, "the name must be an identifier")
         if c.fmu not in FMU_NAMES:
             _fail(system, f"{entry}.fmu", f"{c.fmu!r} is not one of {', '.join(FMU_NAMES)}")
-        vars_ = interface(c.fmu)
+        vars_ = iface(c.fmu)
         for p, value in c.parameters.items():
             if p not in vars_ or vars_[p]["causality"] != "parameter":
                 _fail(system, f"{entry}.parameters.{p}", f"{c.fmu} has no parameter {p!r}")
@@ -300,21 +312,17 @@ def validate(system: System) -> None:
                 _fail(system, f"{entry}.inputs.{name}", f"{c.fmu} has no input {name!r}")
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 _fail(system, f"{entry}.inputs.{name}", f"{value!r} must be a finite number")
-        try:  # the ranges of the parameter dataclasses, before any FMU is instantiated
-            block_parameters(c.fmu, c.parameters)
-        except ValueError as exc:
-            _fail(system, f"{entry}.parameters", str(exc))
         step = system.component_step(c)
         if not (isinstance(step, (int, float)) and step > 0):
             _fail(system, f"{entry}.step", f"{step!r} must be a positive number")
         if base_steps(step, system.step) is None:
             _fail(system, f"{entry}.step", f"{step!r} is not a whole multiple of the base step {system.step!r}")
-        try:  # the model's own rules on its step (the MPC's sampling period, stability, bounded sub-steps)
-            fmu_model(c.fmu).check(c.parameters, step)
-        except StepError as exc:
-            _fail(system, f"{entry}.step", f"{step!r} s: {exc}")
-        except ValueError as exc:  # the block cannot be made (a QP back end whose package is missing, say)
-            _fail(system, f"{entry}.parameters", str(exc))
+        key = (c.fmu, step, tuple(sorted((k, type(v).__name__, v) for k, v in c.parameters.items())))
+        if key not in checked:
+            checked[key] = _check_parameters_and_step(c.fmu, c.parameters, step)
+        if checked[key] is not None:
+            where, why = checked[key]
+            _fail(system, f"{entry}.{where}", why)
     if system.order is not None:
         if sorted(system.order) != sorted(names):
             _fail(system, "system.order", f"{system.order!r} must list every component once")
@@ -322,30 +330,48 @@ def validate(system: System) -> None:
     for conn in system.connections:
         entry = f"connection '{conn}'"
         for comp, var, role in ((conn.src, conn.src_var, "output"), (conn.dst, conn.dst_var, "input")):
-            if comp not in names:
+            if comp not in by_name:
                 _fail(system, entry, f"unknown component {comp!r}")
-            vars_ = interface(system.component(comp).fmu)
+            vars_ = iface(by_name[comp].fmu)
             if var not in vars_:
-                _fail(system, entry, f"{comp} ({system.component(comp).fmu}) has no variable {var!r}")
+                _fail(system, entry, f"{comp} ({by_name[comp].fmu}) has no variable {var!r}")
             if vars_[var]["causality"] != role:
                 _fail(system, entry, f"{comp}.{var} is a {vars_[var]['causality']}, not an {role}")
-        u_src = interface(system.component(conn.src).fmu)[conn.src_var]["unit"]
-        u_dst = interface(system.component(conn.dst).fmu)[conn.dst_var]["unit"]
+        u_src = iface(by_name[conn.src].fmu)[conn.src_var]["unit"]
+        u_dst = iface(by_name[conn.dst].fmu)[conn.dst_var]["unit"]
         if u_src != u_dst:
             _fail(system, entry, f"incompatible units: {conn.src}.{conn.src_var} is in {u_src}, "
                                  f"{conn.dst}.{conn.dst_var} in {u_dst}")
         key = (conn.dst, conn.dst_var)
         if key in seen_inputs:
             _fail(system, entry, f"input {conn.dst}.{conn.dst_var} is already fed by '{seen_inputs[key]}'")
-        if conn.dst_var in system.component(conn.dst).inputs:
+        if conn.dst_var in by_name[conn.dst].inputs:
             _fail(system, entry, f"input {conn.dst}.{conn.dst_var} is fed and also given a constant value")
         seen_inputs[key] = conn
+    inputs_of = {fmu: [n for n, v in vars_.items() if v["causality"] == "input"] for fmu, vars_ in interfaces.items()}
     for c in system.components:
-        loose = [n for n, v in interface(c.fmu).items() if v["causality"] == "input"
-                 and (c.name, n) not in seen_inputs and n not in c.inputs]
+        loose = [n for n in inputs_of[c.fmu] if (c.name, n) not in seen_inputs and n not in c.inputs]
         if loose:
             _fail(system, f"component {c.name!r}", f"input(s) {', '.join(loose)} are not connected (connect them, or "
                                                    f"give them a value in the component's 'inputs' table)")
+
+
+def _check_parameters_and_step(fmu: str, parameters: dict, step: float) -> tuple[str, str] | None:
+    """None, or (where, why) when the parameters are out of their ranges or the model refuses the step."""
+    from fmus.models import StepError
+    from fmus.models import model as fmu_model
+
+    try:  # the ranges of the parameter dataclasses, before any FMU is instantiated
+        block_parameters(fmu, parameters)
+    except ValueError as exc:
+        return "parameters", str(exc)
+    try:  # the model's own rules on its step (the MPC's sampling period, stability, bounded sub-steps)
+        fmu_model(fmu).check(parameters, step)
+    except StepError as exc:
+        return "step", f"{step!r} s: {exc}"
+    except ValueError as exc:  # the block cannot be made (a QP back end whose package is missing, say)
+        return "parameters", str(exc)
+    return None
 
 
 _SYSTEM_KEYS = {"name", "start_time", "stop_time", "step", "coupling", "order"}

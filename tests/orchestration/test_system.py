@@ -173,3 +173,21 @@ def test_a_plant_step_beyond_its_stability_limit_is_refused_before_the_run():
                                                    for c in system.components])
     with pytest.raises(SystemError_, match=r"plant1'.step: 30.0 s: step 30.0 s in 1 sub-step\(s\) of rk4 is beyond"):
         validate(slow)
+
+
+def test_building_and_validating_a_formation_is_linear_in_its_size():
+    """formation(n) and its validation take time linear in n (they were quadratic: 34 s for 1,600 followers): the
+    CPU time of 2,000 followers within 8 x that of 500 (linear: 4 x; quadratic: 16 x).  CPU time of this process,
+    so that another process's load does not count."""
+    import time
+
+    from orchestration.systems.scenarios import formation
+
+    formation(20)  # (imports and first-use caches out of the measurement)
+    cpu = {}
+    for n in (500, 2000):
+        start = time.process_time()
+        system = formation(n)
+        cpu[n] = time.process_time() - start
+        assert len(system.components) == 1 + 3 * n
+    assert cpu[2000] < 8 * cpu[500], cpu
