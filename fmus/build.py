@@ -206,6 +206,22 @@ class BuildError(RuntimeError):
     """The FMU cannot be built as specified (the message says what and why)."""
 
 
+class BuildInterrupted(BuildError):
+    """The build was asked to stop (``should_stop`` returned a signal number): what was built stays, whole."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(f"the FMU build was interrupted (signal {signum})")
+
+
+def _checkpoint(should_stop) -> None:
+    """Raise :class:`BuildInterrupted` when ``should_stop`` (a callable returning a signal number or None; the
+    run's :func:`orchestration.interrupt.pending`) asks to stop."""
+    signum = should_stop() if should_stop is not None else None
+    if signum is not None:
+        raise BuildInterrupted(signum)
+
+
 #: Top-level packages of this project that FMU code must not import by name (see :func:`private_package`).
 PROJECT_PACKAGES = ("fmus", "mwmr_blocks", "orchestration")
 _ABSOLUTE_IMPORT = re.compile(r"^(\s*from\s+)(fmus|mwmr_blocks)(?=[.\s])", re.MULTILINE)
@@ -269,9 +285,18 @@ def _bytecode(root: Path) -> dict[str, bytes]:
     return out
 
 
-def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None) -> Path:
+def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None = None, should_stop=None) -> Path:
     """Build ``out_dir/<name>.fmu``: its code in a private package (:func:`private_package`), the model
-    description completed, the native FMI layer compiled for it (:mod:`fmus.native`)."""
+    description completed, the native FMI layer compiled for it (:mod:`fmus.native`).  ``should_stop`` is asked
+    between the stages (:func:`_checkpoint`); a compiler killed by the same Ctrl-C is an interruption too."""
+    try:
+        return _build_fmu(name, out_dir, digest, should_stop)
+    except (BuildError, native.NativeBuildError, OSError):
+        _checkpoint(should_stop)  # (the compiler died of the user's Ctrl-C: interrupted, not a broken build)
+        raise
+
+
+def _build_fmu(name: str, out_dir, digest, should_stop) -> Path:
     from pythonfmu.builder import FmuBuilder
 
     model = MODELS[name]
@@ -281,7 +306,9 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="mwmr_fmu_") as tmp:
         stage = Path(tmp)
+        _checkpoint(should_stop)
         root = _stage_package(stage, name, package)
+        _checkpoint(should_stop)
         script = stage / "script" / f"{name}.py"  # the project's module: pythonfmu introspects it at build time
         script.parent.mkdir()
         shutil.copy2(HERE / f"{name}.py", script)
@@ -290,6 +317,7 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
         fmu = Path(FmuBuilder.build_FMU(script, dest=stage / "out", project_files=[root, req],
                                         canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                         canHandleVariableCommunicationStepSize=model.variable_step))
+        _checkpoint(should_stop)
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
             xml = complete_model_description(z.read("modelDescription.xml"), model)
@@ -316,9 +344,9 @@ def build_fmu(name: str, out_dir: Path | str | None = None, digest: str | None =
     return target
 
 
-def build_all(out_dir: Path | str | None = None) -> list[Path]:
+def build_all(out_dir: Path | str | None = None, should_stop=None) -> list[Path]:
     digest = source_hash()
-    return [build_fmu(name, out_dir, digest) for name in FMU_NAMES]
+    return [build_fmu(name, out_dir, digest, should_stop) for name in FMU_NAMES]
 
 
 def is_stale(fmu: Path | str, current_hash: str | None = None) -> bool:
@@ -335,14 +363,15 @@ def is_stale(fmu: Path | str, current_hash: str | None = None) -> bool:
     return info.get("source_hash") != (current_hash or source_hash())
 
 
-def ensure_built(out_dir: Path | str | None = None) -> dict[str, Path]:
-    """Build the FMUs in ``out_dir`` that are missing or stale; return the path of each."""
+def ensure_built(out_dir: Path | str | None = None, should_stop=None) -> dict[str, Path]:
+    """Build the FMUs in ``out_dir`` that are missing or stale; return the path of each (``should_stop``: see
+    :func:`build_fmu`)."""
     out_dir = resolve_fmu_dir(out_dir)
     paths = {}
     current = source_hash()  # once for the four FMUs
     for name in FMU_NAMES:
         path = out_dir / f"{name}.fmu"
         if is_stale(path, current):
-            build_fmu(name, out_dir, current)
+            build_fmu(name, out_dir, current, should_stop)
         paths[name] = path
     return paths

@@ -105,8 +105,13 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     k = 0
     loop_time = float("nan")
     # input errors (a corrupt FMU archive, a missing package) raise here, before anything runs
-    engine = make_engine(engine_name, system, fmu_dir=fmu_dir, archives=archives,
-                         zero_initial_inputs=zero_initial_inputs, workdir=workdir)
+    try:
+        engine = make_engine(engine_name, system, fmu_dir=fmu_dir, archives=archives,
+                             zero_initial_inputs=zero_initial_inputs, workdir=workdir)
+    except Interrupted as exc:  # a Ctrl-C while the FMUs were built: nothing ran, nothing recorded
+        return RunResult(system, engine_name, [], np.empty((0, 1)),
+                         RunStatus.from_exception(exc).with_counts(0, n_steps), _time.perf_counter() - start,
+                         parameters)
     try:
         engine.open()
         run_system, columns = engine.system, engine.columns

@@ -131,3 +131,30 @@ def test_a_signal_during_the_start_up_imports_ends_the_command_cleanly(name, cod
     assert proc.returncode == code, (proc.returncode, proc.stderr[-2000:])
     assert "Traceback" not in proc.stderr and f"interrupted by {name} while starting" in proc.stderr
     assert not (tmp_path / "out" / "run.json").exists()
+
+
+def test_a_ctrl_c_while_the_fmus_are_built_stops_the_build(tmp_path):
+    """`mwmr run` into an empty FMU folder builds the four FMUs first; a SIGINT once the first is there stops the
+    build between its stages (the run's handler only records the signal): not all four are built, the run is
+    interrupted (exit 130, run.json says so), and every FMU that is there is whole."""
+    import os
+    import time
+    import zipfile
+
+    fmu_dir, out = tmp_path / "fmus", tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "1",
+                             "--no-figures", "--quiet", "--out", str(out), "--fmu-dir", str(fmu_dir)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not list(fmu_dir.glob("*.fmu")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err[-2000:]
+    built = sorted(fmu_dir.glob("*.fmu"))
+    assert 1 <= len(built) < 4, built
+    for path in built:
+        assert zipfile.ZipFile(path).testzip() is None
+    status = json.loads((out / "run.json").read_text())["status"]
+    assert status["status"] == "interrupted" and status["steps_done"] == 0, status
+    assert not list(fmu_dir.glob(".*.tmp")) and "Traceback" not in err

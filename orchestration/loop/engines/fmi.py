@@ -98,9 +98,14 @@ class FMPyRuntime(Runtime):
 
 def prepare_archives(system, fmu_dir: Path | str | None, workdir: Path | None = None) -> dict:
     """Build missing or stale FMUs in ``fmu_dir`` and extract the ones the system uses."""
-    from fmus.build import ensure_built
+    from fmus.build import BuildInterrupted, ensure_built
+    from orchestration import interrupt
+    from orchestration.results.status import Interrupted
 
-    paths = ensure_built(fmu_dir)
+    try:  # a Ctrl-C while the FMUs are built (inside stop_on_signals: a flag) stops the build between its stages
+        paths = ensure_built(fmu_dir, should_stop=interrupt.pending)
+    except BuildInterrupted as exc:
+        raise Interrupted(exc.signum, system.start_time) from None
     archives: dict = {}
     try:
         for fmu in sorted({c.fmu for c in system.components}):
