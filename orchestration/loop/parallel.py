@@ -21,6 +21,8 @@ dies without a result fails the run, naming it and its exit code.
 
 from __future__ import annotations
 
+import contextlib
+
 import dataclasses
 import os
 import signal
@@ -30,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestration import interrupt
-from orchestration.atomic import atomic_file
+from orchestration.atomic import atomic_file, temporary_pattern
 from orchestration.loop.progress import Progress
 from orchestration.results.result import RunResult
 from orchestration.results.status import RunStatus
@@ -43,6 +45,12 @@ ENGINES = ("fmpy", "direct")
 POLL_S = 0.1
 #: Seconds a stopped worker has to send its result before it is killed.
 STOP_GRACE_S = 30.0
+#: Seconds a worker has to end after a SIGINT or SIGTERM was passed on to it (it stops at its next communication
+#: point: milliseconds) before it is killed and the run fails naming it.
+INTERRUPT_GRACE_S = 3.0
+#: Seconds without any message from a worker that has started stepping (it reports its progress every
+#: PROGRESS_EVERY_S) after which it counts as hung: killed, the run fails naming it.
+STALL_S = 120.0
 
 
 class SplitError(ValueError):
@@ -189,6 +197,7 @@ class _Worker:
         import threading
 
         self.index, self.done, self.payload = index, 0, None
+        self.last_seen, self.signalled_at = time.monotonic(), None
         self.proc = subprocess.Popen([sys.executable, "-m", "orchestration.loop.parallel"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE)
         data = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
@@ -203,6 +212,7 @@ class _Worker:
         try:
             while True:
                 kind, value = pickle.load(self.proc.stdout)
+                self.last_seen = time.monotonic()
                 if kind == "progress":
                     self.done = value
                 else:
@@ -232,10 +242,29 @@ class _Worker:
 
     def signal(self, signum: int) -> None:
         if self.payload is None and self.proc.poll() is None:
+            self.signalled_at = time.monotonic()
             try:
                 self.proc.send_signal(signum)
             except ProcessLookupError:  # pragma: no cover - it has just ended
                 pass
+
+    def why_stuck(self, now: float) -> str | None:
+        """Why this worker, still running without its result, will not send it (None: it is working)."""
+        if self.payload is not None or self.proc.poll() is not None:
+            return None
+        if _process_state(self.proc.pid) in ("T", "t"):
+            return "was stopped (SIGSTOP, or a debugger) and made no progress"
+        if self.signalled_at is not None and now - self.signalled_at > INTERRUPT_GRACE_S:
+            return f"did not end within {INTERRUPT_GRACE_S:g} s of the signal passed on to it"
+        if self.done and now - self.last_seen > STALL_S:
+            return f"sent nothing for {STALL_S:g} s after step {self.done} (hung)"
+        return None
+
+    def kill(self, why: str) -> None:
+        """End a stuck worker (SIGKILL ends a stopped process too); its result is the reason."""
+        self.proc.kill()
+        self.proc.wait()
+        self.payload = {"error": f"worker process {self.index + 1} {why}: killed"}
 
     def close(self) -> None:
         try:
@@ -296,16 +325,22 @@ def run_split(system: System, processes: int, engine: str = "fmpy", fmu_dir=None
     try:
         return _merge(system, engine, parts, [w.payload for w in workers], start, csv_path, part_csv)
     finally:
-        for f in part_csv:
-            if f is not None and f.exists():
-                f.unlink()
+        for f in part_csv:  # the parts, and what a killed worker left of its part's stream
+            if f is not None:
+                for left in (f, *f.parent.glob(temporary_pattern(f.name))):
+                    with contextlib.suppress(FileNotFoundError):
+                        left.unlink()
 
 
 def _poll(workers, pending, bar, forwarded: bool) -> bool:
     """One look at the workers: take the results that came (a failure or divergence stops the others before the
     same step; a worker that died stops them at once), show the slowest worker's progress, then wait a moment.
     Returns whether the others have been signalled."""
+    now = time.monotonic()
     for w in list(pending):
+        why = w.why_stuck(now)
+        if why is not None:
+            w.kill(why)
         if not w.finished():
             continue
         pending.remove(w)
@@ -325,6 +360,18 @@ def _poll(workers, pending, bar, forwarded: bool) -> bool:
     if pending:
         time.sleep(POLL_S)
     return forwarded
+
+
+def _process_state(pid: int) -> str | None:
+    """The state letter of process ``pid`` (Linux's /proc/<pid>/stat: "R", "S", "T" stopped, ...), or None where it
+    cannot be read."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            text = fh.read().decode("ascii", "replace")
+    except OSError:
+        return None
+    after = text.rpartition(")")[2].split()  # (the command name may hold spaces and parentheses)
+    return after[0] if after else None
 
 
 def part_names(part: System) -> str:

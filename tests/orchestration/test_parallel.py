@@ -3,6 +3,7 @@ one-process run's, bit for bit (every column but the wall-clock ``qp_solve_time`
 ``mwmr run --processes``; a divergence in one worker, signals, a worker that dies."""
 
 import csv
+import contextlib
 import json
 import os
 import signal
@@ -233,3 +234,34 @@ def test_ctrl_c_to_a_script_running_a_split_formation_returns_its_partial_result
     assert proc.returncode == 0, err[-2000:]
     status, name, done, rows = out.split()
     assert (status, name) == ("interrupted", "SIGINT") and 0 < int(done) == int(rows), out
+
+
+@pytest.mark.parametrize("then", ["nothing", "SIGINT"])
+def test_a_stopped_worker_fails_the_split_run_naming_it(tmp_path, then):
+    """A worker stopped by SIGSTOP (and not continued) makes no progress: the run does not hang, also through a
+    SIGINT to the parent; it fails within seconds naming the worker and why, the others' rows readable."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "formation", "--engine", "direct",
+                             "--no-figures", "--quiet", "--out", str(out), "--processes", "2", "--stop-time", "900"],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    workers = _wait_for_workers(proc, 2)
+    end = time.monotonic() + 120
+    while len([f for f in out.iterdir() if ".part" in f.name and f.stat().st_size > 4096]) < 2:  # both stepping
+        assert time.monotonic() < end and proc.poll() is None, "the workers did not step"
+        time.sleep(0.1)
+    os.kill(workers[1], signal.SIGSTOP)
+    if then == "SIGINT":
+        os.kill(proc.pid, signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=60)  # (900 s of simulated time: far longer if it waited for the worker)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(workers[1], signal.SIGKILL)
+    # (with the SIGINT: 130, as the command line answers a signal that came while it ended)
+    assert proc.returncode == (1 if then == "nothing" else 130) and "Traceback" not in err, err[-2000:]
+    status = json.loads((out / "run.json").read_text())["status"]
+    assert status["status"] == "failed" and "worker process 2 was stopped" in status["message"], status
+    rows = _rows_without_wall_clock(out / "results.csv")
+    assert len(rows) > 2 and "leader.x" in rows[0]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "results.csv", "run.json"]  # no part left
