@@ -30,6 +30,7 @@ import re
 import shutil
 import sys
 import tempfile
+import time
 import tomllib
 import zipfile
 from pathlib import Path
@@ -172,9 +173,10 @@ FILE_MODE, EXECUTABLE_MODE, FOLDER_MODE = 0o644, 0o755, 0o755
 _UNIX = 3  # ZipInfo.create_system: the external attributes hold a Unix mode
 
 
-def archive_entry(name: str, date_time=(1980, 1, 1, 0, 0, 0)) -> zipfile.ZipInfo:
-    """The ZipInfo of an archive entry with its mode (:data:`FILE_MODE` ...)."""
-    info = zipfile.ZipInfo(name, date_time=date_time)
+def archive_entry(name: str, date_time: tuple | None = None) -> zipfile.ZipInfo:
+    """The ZipInfo of an archive entry with its mode (:data:`FILE_MODE` ...), dated now unless ``date_time`` is
+    given (hosts that cache what they extract, ecos among them, tell archives apart by their entries' dates)."""
+    info = zipfile.ZipInfo(name, date_time=date_time or time.localtime()[:6])
     info.create_system = _UNIX
     if name.endswith("/"):
         info.external_attr = (0o040000 | FOLDER_MODE) << 16 | 0x10  # (0x10: the MS-DOS directory flag)
@@ -192,7 +194,7 @@ def _rewrite(fmu: Path, replacements: dict[str, bytes], drop=lambda name: False)
     with zipfile.ZipFile(fmu) as src:
         files = {i.filename: (src.read(i.filename), i.date_time) for i in src.infolist()
                  if not i.is_dir() and i.filename not in replacements and not drop(i.filename)}
-    files.update({name: (data, (1980, 1, 1, 0, 0, 0)) for name, data in replacements.items()})
+    files.update({name: (data, None) for name, data in replacements.items()})
     folders = sorted({name[:i + 1] for name in files for i, ch in enumerate(name) if ch == "/"})
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
         for folder in folders:
@@ -321,6 +323,7 @@ def _build_fmu(name: str, out_dir, digest, should_stop) -> Path:
         binary = native.LINUX_BINARY.format(model=name)
         with zipfile.ZipFile(fmu) as z:
             xml = complete_model_description(z.read("modelDescription.xml"), model)
+        process_library = native.compile_process_library(stage / native.PROCESS_SONAME).read_bytes()
         library = native.compile_layer(native.model_table(xml, package, list(FMU_RUNTIME_PACKAGES),
                                                                fmu_requirements()),
                                        stage / f"{name}.so").read_bytes()
@@ -333,7 +336,8 @@ def _build_fmu(name: str, out_dir, digest, should_stop) -> Path:
                                                                       fmu_requirements()).encode("utf-8"),
                 "documentation/licenses/LICENSE.txt": documentation.license_text().encode("utf-8"),
                 "model.png": documentation.pictogram_png(model)}
-        _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library, **docs,
+        _rewrite(fmu, {"modelDescription.xml": xml.encode("utf-8"), BUILD_INFO: info, binary: library,
+                       native.PROCESS_BINARY.format(platform=native.PLATFORM): process_library, **docs,
                        "resources/mwmr_boot.py": (HERE / "boot.py").read_bytes(),
                        native.PYTHON_RECORD: native.python_record().encode(), **_bytecode(root)},
                  drop=lambda entry: entry.startswith("binaries/") or entry in pythonfmu_only)

@@ -40,7 +40,6 @@ const char *const MWMR_FMI2_STATE_NAMES[S_N_STATES] = {
 /* An FMU state of this library: the glue's fields and caches, the slave's state, its serialized bytes once
  * asked for. */
 typedef struct {
-    const mwmr_slave_ops *ops; /* the binding that made the slave's part */
     mwmr_glue_fields f;
     int outputs_valid;
     double *reals;
@@ -50,22 +49,33 @@ typedef struct {
     size_t nbytes;
 } fmu_state;
 
-/* The pointers handed to hosts, per binary (a host that unloads the binary has freed what it made). */
-static mwmr_registry instances_, states_;
+/* The pointers handed to hosts live in the process's registries (mwmr_process.h), keyed by this model: they survive
+ * a host that unloads this binary while its instances live and loads it again.  Nothing an instance or a state
+ * holds points into this binary (the binding is this copy's, at every call: OPS). */
+#define OPS (&MWMR_PYTHON_SLAVE)
 
-static instance *lookup(fmi2Component c) {
-    mwmr_lock();
-    instance *out = mwmr_registry_has(&instances_, c) ? (instance *)c : NULL;
-    mwmr_unlock();
-    return out;
+static uint64_t key(void) {
+    static uint64_t key_ = 0;
+    if (!key_) key_ = mwmr_model_key(&MWMR_MODEL);
+    return key_;
 }
 
-static int state_known(void *s) {
-    mwmr_lock();
-    int found = mwmr_registry_has(&states_, s);
-    mwmr_unlock();
-    return found;
+enum { REG_HAS, REG_ADD, REG_REMOVE };
+
+/* One operation on the instance (which 0) or state (1) registry, under the process's lock. */
+static int registry(int which, int op, void *p) {
+    mwmr_process_state *proc = mwmr_process();
+    mwmr_registry *r = which ? &proc->states : &proc->instances;
+    pthread_mutex_lock(&proc->lock);
+    int rc = op == REG_HAS ? mwmr_registry_has(r, p, key()) : op == REG_ADD ? mwmr_registry_add(r, p, key())
+                                                                           : mwmr_registry_remove(r, p, key());
+    pthread_mutex_unlock(&proc->lock);
+    return rc;
 }
+
+static instance *lookup(fmi2Component c) { return c && registry(0, REG_HAS, c) ? (instance *)c : NULL; }
+
+static int state_known(void *s) { return s && registry(1, REG_HAS, s); }
 
 /* ---- logging ------------------------------------------------------------------------------------------ */
 static int category_index(const char *category) {
@@ -109,8 +119,8 @@ void mwmr_fmi2_log(instance *c, fmi2Status status, const char *fmt, ...) {
     free(text);
 }
 
-/* The slave's messages (mwmr_log_fn): its statuses are fmi2's numbers; MWMR_INTERRUPTED is logged as an error. */
-static void slave_log(void *sink, mwmr_status status, const char *category, const char *message) {
+/* The slave's messages (mwmr_slave.h): its statuses are fmi2's numbers; MWMR_INTERRUPTED is logged as an error. */
+void mwmr_slave_log(void *sink, mwmr_status status, const char *category, const char *message) {
     fmi2Status s = status == MWMR_INTERRUPTED ? fmi2Error : (fmi2Status)status;
     emit((instance *)sink, s, category && *category ? category : status_category(s), message);
 }
@@ -156,10 +166,6 @@ mwmr_phase mwmr_fmi2_phase(fsm_state s, int outputs_valid) {
         default: return MWMR_PHASE_STEPPING;
     }
 }
-
-/* The binding of a new instance: the Python slave in this process (the worker process of a later binding is
- * chosen here too). */
-static const mwmr_slave_ops *binding(void) { return &MWMR_PYTHON_SLAVE; }
 
 /* ---- fmi2 common functions ------------------------------------------------------------------------------ */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -269,19 +275,15 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     c->env = functions->componentEnvironment;
     c->logging_on = loggingOn ? 1 : 0;
     c->categories_on = loggingOn ? ~0u : 0u;
-    c->ops = binding();
     reset_fields(c);
-    mwmr_slave_args args = {m, c->resources, c->name, visible ? 1 : 0, slave_log, c};
-    c->slave = c->ops->create(&args);
+    mwmr_slave_args args = {m, c->resources, c->name, visible ? 1 : 0, c};
+    c->slave = OPS->create(&args);
     if (!c->slave) { /* the binding has said why */
         free_instance_memory(c);
         return NULL;
     }
-    mwmr_lock();
-    int rc = mwmr_registry_add(&instances_, c);
-    mwmr_unlock();
-    if (rc) {
-        c->ops->free(c->slave);
+    if (registry(0, REG_ADD, c)) {
+        OPS->free(c->slave);
         free_instance_memory(c);
         return NULL;
     }
@@ -294,10 +296,8 @@ void fmi2FreeInstance(fmi2Component comp) {
         unknown_component(comp, "fmi2FreeInstance");
         return;
     }
-    mwmr_lock();
-    mwmr_registry_remove(&instances_, c);
-    mwmr_unlock();
-    c->ops->free(c->slave);
+    registry(0, REG_REMOVE, c);
+    OPS->free(c->slave);
     free_instance_memory(c);
 }
 
@@ -331,7 +331,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     ENTER("fmi2ExitInitializationMode", B(S_INIT_MODE));
-    fmi2Status s = mwmr_fmi2_status(c->ops->initialise(c->slave, c->f.start_time, c->reals, c->integers));
+    fmi2Status s = mwmr_fmi2_status(OPS->initialise(c->slave, c->f.start_time, c->reals, c->integers));
     if (s <= fmi2Warning) s = mwmr_fmi2_check_outputs(c, "fmi2ExitInitializationMode");
     if (s <= fmi2Warning) {
         c->state = S_STEP_COMPLETE;
@@ -352,7 +352,7 @@ fmi2Status fmi2Terminate(fmi2Component comp) {
 
 fmi2Status fmi2Reset(fmi2Component comp) {
     ENTER("fmi2Reset", ALL_BUT_START);
-    fmi2Status s = mwmr_fmi2_status(c->ops->reset(c->slave));
+    fmi2Status s = mwmr_fmi2_status(OPS->reset(c->slave));
     reset_fields(c);
     if (s > fmi2Warning) c->state = S_ERROR;
     return mwmr_fmi2_done(c, s);
@@ -360,7 +360,7 @@ fmi2Status fmi2Reset(fmi2Component comp) {
 
 /* ---- FMU states ------------------------------------------------------------------------------------------ */
 static void state_free(fmu_state *st) {
-    if (st->slave) st->ops->free_state(st->slave);
+    if (st->slave) OPS->free_state(st->slave);
     free(st->bytes);
     free(st->reals);
     free(st->integers);
@@ -379,7 +379,6 @@ static fmu_state *state_new(instance *c) {
         if (st) state_free(st);
         return NULL;
     }
-    st->ops = c->ops;
     return st;
 }
 
@@ -400,7 +399,7 @@ static int reusable(instance *c, const char *fn, fmi2FMUstate *out) {
 static fmi2Status hand_out(fmu_state *st, fmi2FMUstate *out) {
     fmu_state *old = *out;
     if (old) {
-        if (old->slave) old->ops->free_state(old->slave);
+        if (old->slave) OPS->free_state(old->slave);
         free(old->bytes);
         free(old->reals);
         free(old->integers);
@@ -408,10 +407,7 @@ static fmi2Status hand_out(fmu_state *st, fmi2FMUstate *out) {
         free(st);
         return fmi2OK;
     }
-    mwmr_lock();
-    int rc = mwmr_registry_add(&states_, st);
-    mwmr_unlock();
-    if (rc) {
+    if (registry(1, REG_ADD, st)) {
         state_free(st);
         return fmi2Error;
     }
@@ -424,7 +420,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *out) {
     if (!reusable(c, "fmi2GetFMUstate", out)) return fmi2Error;
     fmu_state *st = state_new(c);
     if (!st) return fmi2Error;
-    fmi2Status s = mwmr_fmi2_status(c->ops->get_state(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid),
+    fmi2Status s = mwmr_fmi2_status(OPS->get_state(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid),
                                                       &st->slave));
     if (s > fmi2Warning) {
         state_free(st);
@@ -448,7 +444,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     }
     /* the slave first: a state it refuses leaves the instance, caches included, as it was */
     fmi2Status s = mwmr_fmi2_status(
-        c->ops->set_state(c->slave, mwmr_fmi2_phase((fsm_state)st->f.fsm, st->outputs_valid), st->slave));
+        OPS->set_state(c->slave, mwmr_fmi2_phase((fsm_state)st->f.fsm, st->outputs_valid), st->slave));
     if (s > fmi2Warning) return s;
     c->f = st->f;
     c->state = (fsm_state)st->f.fsm;
@@ -462,10 +458,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
     ENTER("fmi2FreeFMUstate", ALL_BUT_START);
     if (!state || !*state) return fmi2OK;
-    mwmr_lock();
-    int found = mwmr_registry_remove(&states_, *state);
-    mwmr_unlock();
-    if (!found) {
+    if (!registry(1, REG_REMOVE, *state)) {
         mwmr_fmi2_log(c, fmi2Error, "fmi2FreeFMUstate: not a state of this FMU (another FMU's, freed, or never made)");
         return fmi2Error;
     }
@@ -478,7 +471,7 @@ static fmi2Status serialize(instance *c, fmu_state *st) {
     if (st->bytes) return fmi2OK;
     char *slave = NULL;
     size_t nslave = 0;
-    fmi2Status s = mwmr_fmi2_status(c->ops->serialize_state(c->slave, st->slave, &slave, &nslave));
+    fmi2Status s = mwmr_fmi2_status(OPS->serialize_state(c->slave, st->slave, &slave, &nslave));
     if (s > fmi2Warning) return s;
     st->bytes = mwmr_state_pack(&MWMR_MODEL, &st->f, st->reals, st->integers, slave, nslave, &st->nbytes);
     free(slave);
@@ -533,7 +526,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte in[], size
     if (!reusable(c, "fmi2DeSerializeFMUstate", out)) return fmi2Error;
     fmu_state *st = state_new(c);
     if (!st) return fmi2Error;
-    fmi2Status s = mwmr_fmi2_status(c->ops->deserialize_state(c->slave, slave, nslave, &st->slave));
+    fmi2Status s = mwmr_fmi2_status(OPS->deserialize_state(c->slave, slave, nslave, &st->slave));
     if (s > fmi2Warning) {
         state_free(st);
         return s;
@@ -586,7 +579,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
                                     "step, or the time of a state set with fmi2SetFMUstate)", t, c->f.t_next);
         return fmi2Error;
     }
-    mwmr_status r = c->ops->step(c->slave, t, h, c->inputs_dirty, c->reals, c->integers);
+    mwmr_status r = OPS->step(c->slave, t, h, c->inputs_dirty, c->reals, c->integers);
     fmi2Status s = mwmr_fmi2_status(r);
     c->inputs_dirty = 0;
     if (s == fmi2Discard) { /* refused before anything was integrated (logged) */

@@ -38,8 +38,7 @@ typedef struct {
     int inputs_dirty;  /* inputs set since they were last handed to the slave */
     int outputs_valid; /* reals/integers hold the outputs of the last computation */
     int warned;        /* a warning was logged during the current call */
-    const mwmr_slave_ops *ops;
-    mwmr_slave *slave;
+    mwmr_slave *slave; /* (nothing here points into the binary: a host may unload and reload it meanwhile) */
 } instance;
 
 /* A message to the instance's logger (printf format). */

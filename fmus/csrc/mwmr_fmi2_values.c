@@ -138,7 +138,7 @@ static fmi2Status get_values(instance *c, const char *fn, enum mwmr_type t, cons
     summarise(c, fn, nbad);
     fmi2Status s = fmi2OK;
     if (npy) {
-        s = mwmr_fmi2_status(c->ops->get_values(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid), t, sub, npy,
+        s = mwmr_fmi2_status((&MWMR_PYTHON_SLAVE)->get_values(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid), t, sub, npy,
                                                 got));
         for (size_t k = 0; s <= fmi2Warning && k < npy; k++) {
             memcpy((char *)value + pos[k] * type_size(t), got + k * type_size(t), type_size(t));
@@ -252,7 +252,7 @@ static fmi2Status set_values(instance *c, const char *fn, enum mwmr_type t, cons
     summarise(c, fn, nbad);
     fmi2Status s = fmi2OK;
     if (npy)
-        s = mwmr_fmi2_status(c->ops->set_values(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid), t, sub, npy,
+        s = mwmr_fmi2_status((&MWMR_PYTHON_SLAVE)->set_values(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid), t, sub, npy,
                                                 vals));
     free(sub), free(vals);
     if (s == fmi2OK && nbad) s = fmi2Error;

@@ -7,24 +7,66 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mwmr_names.h"
 #include "mwmr_platform.h"
 
-/* ---- registries (callers hold mwmr_lock) -------------------------------------------------------------- */
-int mwmr_registry_add(mwmr_registry *r, void *p) {
+/* ---- the process's state and its registries (callers hold its lock) --------------------------------- */
+static mwmr_process_state own_ = {MWMR_PROCESS_VERSION, PTHREAD_MUTEX_INITIALIZER, {0, 0, 0}, {0, 0, 0}};
+static mwmr_process_state *process_ = NULL; /* (this copy's pointer to it: found again after a reload) */
+
+mwmr_process_state *mwmr_process(void) {
+    mwmr_process_state *found = __atomic_load_n(&process_, __ATOMIC_ACQUIRE);
+    if (found) return found;
+    int token = mwmr_process_lock(); /* one loader at a time in the process, whichever binary */
+    char why[1024];
+    why[0] = '\0';
+    void *lib = mwmr_lib_open_loaded(MWMR_PROCESS_SONAME);
+    if (!lib) {
+        char self[4096], path[4096 + 64];
+        if (mwmr_self_path(self, sizeof self) == 0) {
+            char *slash = strrchr(self, MWMR_PATH_SEP);
+            if (slash) *slash = '\0';
+            snprintf(path, sizeof path, "%s%c%s", self, MWMR_PATH_SEP, MWMR_PROCESS_SONAME);
+            lib = mwmr_lib_open_pinned(path, why, sizeof why);
+        }
+    }
+    mwmr_fn fn = lib ? mwmr_lib_symbol(lib, MWMR_PROCESS_SYMBOL) : NULL;
+    mwmr_process_state_fn get = NULL;
+    memcpy(&get, &fn, sizeof get);
+    found = get ? get() : NULL;
+    if (!found || found->version != MWMR_PROCESS_VERSION) {
+        fprintf(stderr, "%s FMU: the process library %s cannot be used (%s): this binary keeps its own registry "
+                        "(a host that unloads it while its instances live will lose them)\n",
+                MWMR_MODEL.model_identifier, MWMR_PROCESS_SONAME, *why ? why : "another version, or no such symbol");
+        found = &own_;
+    }
+    __atomic_store_n(&process_, found, __ATOMIC_RELEASE);
+    mwmr_process_unlock(token);
+    return found;
+}
+
+uint64_t mwmr_model_key(const mwmr_model *m) {
+    uint64_t h = 1469598103934665603ull; /* FNV-1a, 64 bits */
+    for (const unsigned char *p = (const unsigned char *)m->guid; *p; p++) h = (h ^ *p) * 1099511628211ull;
+    return h;
+}
+
+int mwmr_registry_add(mwmr_registry *r, void *p, uint64_t model) {
     if (r->n == r->cap) {
         size_t cap = r->cap ? 2 * r->cap : 16;
-        void **grown = realloc(r->items, cap * sizeof *grown);
+        mwmr_entry *grown = realloc(r->items, cap * sizeof *grown);
         if (!grown) return -1;
         r->items = grown;
         r->cap = cap;
     }
-    r->items[r->n++] = p;
+    r->items[r->n].p = p;
+    r->items[r->n++].model = model;
     return 0;
 }
 
-int mwmr_registry_remove(mwmr_registry *r, void *p) {
+int mwmr_registry_remove(mwmr_registry *r, void *p, uint64_t model) {
     for (size_t i = 0; i < r->n; i++)
-        if (r->items[i] == p) {
+        if (r->items[i].p == p && r->items[i].model == model) {
             r->items[i] = r->items[--r->n];
             if (!r->n) { /* the last one: nothing of the registry stays allocated */
                 free(r->items);
@@ -36,9 +78,9 @@ int mwmr_registry_remove(mwmr_registry *r, void *p) {
     return 0;
 }
 
-int mwmr_registry_has(mwmr_registry *r, void *p) {
+int mwmr_registry_has(const mwmr_registry *r, const void *p, uint64_t model) {
     for (size_t i = 0; p && i < r->n; i++)
-        if (r->items[i] == p) return 1;
+        if (r->items[i].p == p && r->items[i].model == model) return 1;
     return 0;
 }
 

@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "mwmr_model.h"
+#include "mwmr_process.h"
 #include "mwmr_slave.h"
 
 /* A communication point continues the previous one (t_next) when |t - t_next| <= MWMR_TIME_TOLERANCE *
@@ -19,14 +20,14 @@
 /* Messages of one call about individual value references beyond this count are summarised. */
 #define MWMR_MAX_VR_MESSAGES 8
 
-/* A set of live pointers (instances, FMU states) that a host hands back: every one is looked up. */
-typedef struct {
-    void **items;
-    size_t n, cap;
-} mwmr_registry;
-int mwmr_registry_add(mwmr_registry *r, void *p);    /* 0, or -1 out of memory */
-int mwmr_registry_remove(mwmr_registry *r, void *p); /* 1 if it was there */
-int mwmr_registry_has(mwmr_registry *r, void *p);
+/* The state shared by every mwmr binary of the process (mwmr_process.h), loaded once; never NULL (without the
+ * process library, a state of this binary's own, said once on stderr).  Its registries, under its lock: */
+mwmr_process_state *mwmr_process(void);
+int mwmr_registry_add(mwmr_registry *r, void *p, uint64_t model);    /* 0, or -1 out of memory */
+int mwmr_registry_remove(mwmr_registry *r, void *p, uint64_t model); /* 1 if it was there */
+int mwmr_registry_has(const mwmr_registry *r, const void *p, uint64_t model);
+/* The key of a model in the registries (a hash of its GUID: only the binary of that model accepts a pointer). */
+uint64_t mwmr_model_key(const mwmr_model *m);
 
 /* printf into a malloc'ed string (NULL out of memory); the caller frees. */
 char *mwmr_vformat(const char *fmt, va_list ap);

@@ -17,6 +17,10 @@ void *mwmr_lib_open_global(const char *path, char *err, size_t errlen);
 /* The address of symbol name in lib, or NULL. lib NULL: the process's global scope (the host's own symbols
  * and every library loaded globally). Returned as a function pointer type-punned through void (*)(void). */
 typedef void (*mwmr_fn)(void);
+/* The library already loaded in the process under this soname (whichever path it came from), or NULL. */
+void *mwmr_lib_open_loaded(const char *soname);
+/* A library loaded from path and kept for the rest of the process (never unloaded); NULL with the reason. */
+void *mwmr_lib_open_pinned(const char *path, char *err, size_t errlen);
 mwmr_fn mwmr_lib_symbol(void *lib, const char *name);
 void *mwmr_lib_data_symbol(void *lib, const char *name);
 /* The file of the shared library that holds address (as it was loaded), written to out; 0 on success. */

@@ -26,6 +26,17 @@ void *mwmr_lib_open_global(const char *path, char *err, size_t errlen) {
     return lib;
 }
 
+void *mwmr_lib_open_loaded(const char *soname) { return dlopen(soname, RTLD_NOW | RTLD_NOLOAD); }
+
+void *mwmr_lib_open_pinned(const char *path, char *err, size_t errlen) {
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+    if (!lib && err && errlen) {
+        const char *why = dlerror();
+        snprintf(err, errlen, "%s", why ? why : "dlopen failed");
+    }
+    return lib;
+}
+
 mwmr_fn mwmr_lib_symbol(void *lib, const char *name) {
     void *p = dlsym(lib ? lib : RTLD_DEFAULT, name);
     mwmr_fn f;

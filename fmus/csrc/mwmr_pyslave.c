@@ -27,10 +27,10 @@ static const char *const METHODS[M_N] = {"set_values", "get_values",      "initi
                                          "get_state",  "set_state",       "serialize_state",   "deserialize_state",
                                          "free_state", "reset",           "free"};
 
+/* This copy's binding of the C-API, at every call (a slave keeps no pointer into the binary: mwmr_slave.h). */
+#define PY (mwmr_python_bound())
+
 struct mwmr_slave {
-    const mwmr_pyapi *py;
-    const mwmr_model *model;
-    mwmr_log_fn log;
     void *sink;
     PyObj *obj, *queue, *drain, *methods[M_N];
     PyObj *input_list; /* reused between steps */
@@ -39,7 +39,6 @@ struct mwmr_slave {
 };
 
 struct mwmr_slave_state {
-    const mwmr_pyapi *py;
     PyObj *obj, *free_state; /* the state, and its slave's free_state (a state may outlive its instance) */
 };
 
@@ -47,13 +46,12 @@ struct mwmr_slave_state {
 static mwmr_slave_state *new_state(mwmr_slave *s, PyObj *obj) {
     mwmr_slave_state *st = malloc(sizeof *st);
     if (!st) {
-        s->py->Py_DecRef(obj);
+        PY->Py_DecRef(obj);
         return NULL;
     }
-    st->py = s->py;
     st->obj = obj;
     st->free_state = s->methods[M_FREE_STATE];
-    s->py->Py_IncRef(st->free_state);
+    PY->Py_IncRef(st->free_state);
     return st;
 }
 
@@ -63,22 +61,22 @@ static void logf_(mwmr_slave *s, mwmr_status st, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
-    s->log(s->sink, st, NULL, text);
+    mwmr_slave_log(s->sink, st, NULL, text);
 }
 
 /* Take the GIL; 0 (logged) when the interpreter is gone (the host's Python finalised at exit). */
 static int enter(mwmr_slave *s, int *g, const char *op) {
-    if (!mwmr_python_alive(s->py)) {
+    if (!mwmr_python_alive(PY)) {
         logf_(s, MWMR_ERROR, "%s: the Python interpreter of this process has been finalised", op);
         return 0;
     }
-    *g = s->py->PyGILState_Ensure();
+    *g = PY->PyGILState_Ensure();
     return 1;
 }
 
 /* Forward the slave's queued log messages (pythonfmu's Fmi2Slave.log appends to log_queue) and empty it. */
 static void drain(mwmr_slave *s) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     if (!s->queue || !s->drain) return;
     mwmr_ssize n = py->PyList_Size(s->queue);
     if (n <= 0) {
@@ -99,7 +97,7 @@ static void drain(mwmr_slave *s) {
         const char *cat = py->PyUnicode_AsUTF8AndSize(py->PyTuple_GetItem(m, 1), NULL);
         const char *text = py->PyUnicode_AsUTF8AndSize(py->PyTuple_GetItem(m, 2), NULL);
         if (status < MWMR_OK || status > MWMR_ERROR) status = MWMR_ERROR;
-        if (text) s->log(s->sink, (mwmr_status)status, cat, text);
+        if (text) mwmr_slave_log(s->sink, (mwmr_status)status, cat, text);
     }
     py->PyErr_Clear();
     py->Py_DecRef(msgs);
@@ -109,12 +107,12 @@ static void drain(mwmr_slave *s) {
  * (handed back to the host's interpreter). */
 static mwmr_status failed(mwmr_slave *s, const char *op) {
     int interrupted = 0;
-    char *e = mwmr_python_error(s->py, &interrupted);
+    char *e = mwmr_python_error(PY, &interrupted);
     drain(s);
     if (interrupted) {
         logf_(s, MWMR_INTERRUPTED, "%s " MWMR_INTERRUPTED_TEXT ": a Ctrl-C or SIGINT reached the FMU's code); the "
                                    "instance's computation is incomplete", op);
-        mwmr_python_hand_back_interrupt(s->py);
+        mwmr_python_hand_back_interrupt(PY);
     } else {
         logf_(s, MWMR_ERROR, "%s: %s", op, e ? e : "the Python call failed");
     }
@@ -124,7 +122,7 @@ static mwmr_status failed(mwmr_slave *s, const char *op) {
 
 /* Call method m with up to four arguments (NULL-terminated); the result (new reference) or NULL. */
 static PyObj *call(mwmr_slave *s, int m, PyObj *a, PyObj *b, PyObj *c, PyObj *d) {
-    return s->py->PyObject_CallFunctionObjArgs(s->methods[m], a, b, c, d, NULL);
+    return PY->PyObject_CallFunctionObjArgs(s->methods[m], a, b, c, d, NULL);
 }
 
 static PyObj *vr_list(const mwmr_pyapi *py, const unsigned int vr[], size_t n) {
@@ -134,7 +132,7 @@ static PyObj *vr_list(const mwmr_pyapi *py, const unsigned int vr[], size_t n) {
 }
 
 static void release(mwmr_slave *s) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     PyObj **objs[] = {&s->obj, &s->queue, &s->drain, &s->input_list};
     for (size_t i = 0; i < sizeof objs / sizeof objs[0]; i++) {
         if (*objs[i]) py->Py_DecRef(*objs[i]);
@@ -155,7 +153,7 @@ static void free_strings(mwmr_slave *s) {
 
 /* Make the Python slave (boot's load); 0, or -1 logged. GIL held. */
 static int make(mwmr_slave *s, const mwmr_slave_args *a) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     char why[1024];
     PyObj *globals = mwmr_python_boot(py, a->resources, MWMR_BOOT_FILE, why, sizeof why);
     if (!globals && py->PyErr_Occurred()) return failed(s, "fmi2Instantiate: the FMU's start-up code"), -1;
@@ -193,14 +191,11 @@ static mwmr_slave *py_create(const mwmr_slave_args *a) {
     why[0] = '\0';
     const mwmr_pyapi *py = mwmr_python(a->resources, a->model, why, sizeof why);
     if (!py) {
-        a->log(a->sink, MWMR_ERROR, NULL, why);
+        mwmr_slave_log(a->sink, MWMR_ERROR, NULL, why);
         return NULL;
     }
     mwmr_slave *s = calloc(1, sizeof *s);
     if (!s) return NULL;
-    s->py = py;
-    s->model = a->model;
-    s->log = a->log;
     s->sink = a->sink;
     int g = py->PyGILState_Ensure();
     int rc = make(s, a);
@@ -215,7 +210,7 @@ static mwmr_slave *py_create(const mwmr_slave_args *a) {
 
 static mwmr_status py_set_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type type, const unsigned int vr[],
                                  size_t n, const void *values) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "set")) return MWMR_ERROR;
     PyObj *vals = py->PyList_New((mwmr_ssize)n);
@@ -240,7 +235,7 @@ static mwmr_status py_set_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type
 
 /* One returned value into out[k]: 0, or -1 with a Python exception. */
 static int put(mwmr_slave *s, enum mwmr_type type, PyObj *item, void *out, size_t k) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     if (type == MWMR_REAL) {
         double v = py->PyFloat_AsDouble(item);
         if (v == -1.0 && py->PyErr_Occurred()) return -1;
@@ -268,7 +263,7 @@ static int put(mwmr_slave *s, enum mwmr_type type, PyObj *item, void *out, size_
 
 /* A returned list of n values into out; 0, or -1 (logged). */
 static int take_list(mwmr_slave *s, const char *op, PyObj *list, enum mwmr_type type, size_t n, void *out) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     mwmr_ssize got = py->PyList_Size(list);
     if (got != (mwmr_ssize)n) {
         py->PyErr_Clear();
@@ -283,7 +278,7 @@ static int take_list(mwmr_slave *s, const char *op, PyObj *list, enum mwmr_type 
 
 static mwmr_status py_get_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type type, const unsigned int vr[],
                                  size_t n, void *values) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "get")) return MWMR_ERROR;
     if (type == MWMR_STRING) {
@@ -303,8 +298,8 @@ static mwmr_status py_get_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type
 
 /* The outputs list of initialise/step (Real outputs, then Integer outputs, in model order) into the caches. */
 static mwmr_status take_outputs(mwmr_slave *s, const char *op, PyObj *r, double reals[], int integers[]) {
-    const mwmr_model *m = s->model;
-    const mwmr_pyapi *py = s->py;
+    const mwmr_model *m = &MWMR_MODEL;
+    const mwmr_pyapi *py = PY;
     mwmr_ssize got = py->PyList_Size(r);
     if (got != m->n_real_outputs + m->n_int_outputs) {
         py->PyErr_Clear();
@@ -321,7 +316,7 @@ static mwmr_status take_outputs(mwmr_slave *s, const char *op, PyObj *r, double 
 }
 
 static mwmr_status py_initialise(mwmr_slave *s, double start_time, double reals[], int integers[]) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "fmi2ExitInitializationMode")) return MWMR_ERROR;
     PyObj *t = py->PyFloat_FromDouble(start_time);
@@ -336,8 +331,8 @@ static mwmr_status py_initialise(mwmr_slave *s, double start_time, double reals[
 }
 
 static mwmr_status py_step(mwmr_slave *s, double t, double h, int inputs_changed, double reals[], int integers[]) {
-    const mwmr_pyapi *py = s->py;
-    const mwmr_model *m = s->model;
+    const mwmr_pyapi *py = PY;
+    const mwmr_model *m = &MWMR_MODEL;
     int g;
     if (!enter(s, &g, "fmi2DoStep")) return MWMR_ERROR;
     PyObj *inputs = py->None;
@@ -367,7 +362,7 @@ static mwmr_status py_step(mwmr_slave *s, double t, double h, int inputs_changed
 }
 
 static mwmr_status py_get_state(mwmr_slave *s, mwmr_phase phase, mwmr_slave_state **out) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "fmi2GetFMUstate")) return MWMR_ERROR;
     PyObj *ph = py->PyLong_FromLong(phase);
@@ -381,7 +376,7 @@ static mwmr_status py_get_state(mwmr_slave *s, mwmr_phase phase, mwmr_slave_stat
 }
 
 static mwmr_status py_set_state(mwmr_slave *s, mwmr_phase phase, const mwmr_slave_state *state) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "fmi2SetFMUstate")) return MWMR_ERROR;
     PyObj *ph = py->PyLong_FromLong(phase);
@@ -395,7 +390,7 @@ static mwmr_status py_set_state(mwmr_slave *s, mwmr_phase phase, const mwmr_slav
 }
 
 static mwmr_status py_serialize(mwmr_slave *s, const mwmr_slave_state *state, char **bytes, size_t *n) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "fmi2SerializeFMUstate")) return MWMR_ERROR;
     PyObj *b = call(s, M_SERIALIZE, state->obj, NULL, NULL, NULL);
@@ -417,7 +412,7 @@ static mwmr_status py_serialize(mwmr_slave *s, const mwmr_slave_state *state, ch
 }
 
 static mwmr_status py_deserialize(mwmr_slave *s, const char *bytes, size_t n, mwmr_slave_state **out) {
-    const mwmr_pyapi *py = s->py;
+    const mwmr_pyapi *py = PY;
     int g;
     if (!enter(s, &g, "fmi2DeSerializeFMUstate")) return MWMR_ERROR;
     PyObj *b = py->PyBytes_FromStringAndSize(bytes, (mwmr_ssize)n);
@@ -431,7 +426,7 @@ static mwmr_status py_deserialize(mwmr_slave *s, const char *bytes, size_t n, mw
 }
 
 static void py_free_state(mwmr_slave_state *state) {
-    const mwmr_pyapi *py = state->py;
+    const mwmr_pyapi *py = PY;
     if (mwmr_python_alive(py)) {
         int g = py->PyGILState_Ensure();
         PyObj *r = py->PyObject_CallFunctionObjArgs(state->free_state, state->obj, NULL);
@@ -448,21 +443,21 @@ static mwmr_status py_reset(mwmr_slave *s) {
     int g;
     if (!enter(s, &g, "fmi2Reset")) return MWMR_ERROR;
     PyObj *r = call(s, M_RESET, NULL, NULL, NULL, NULL);
-    if (r) s->py->Py_DecRef(r);
+    if (r) PY->Py_DecRef(r);
     mwmr_status st = r ? MWMR_OK : failed(s, "fmi2Reset");
     drain(s);
-    s->py->PyGILState_Release(g);
+    PY->PyGILState_Release(g);
     return st;
 }
 
 static void py_free(mwmr_slave *s) {
-    if (mwmr_python_alive(s->py)) {
-        int g = s->py->PyGILState_Ensure();
+    if (mwmr_python_alive(PY)) {
+        int g = PY->PyGILState_Ensure();
         PyObj *r = call(s, M_FREE, NULL, NULL, NULL, NULL);
-        if (r) s->py->Py_DecRef(r);
-        else s->py->PyErr_Clear();
+        if (r) PY->Py_DecRef(r);
+        else PY->PyErr_Clear();
         release(s);
-        s->py->PyGILState_Release(g);
+        PY->PyGILState_Release(g);
     }
     free_strings(s);
     free(s);

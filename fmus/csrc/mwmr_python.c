@@ -248,10 +248,19 @@ const mwmr_pyapi *mwmr_python(const char *resources, const mwmr_model *model, ch
         int guard = mwmr_process_lock();
         out = start(resources, model, why, whylen);
         mwmr_process_unlock(guard);
-        bound_ = out != NULL;
+        if (out) __atomic_store_n(&bound_, 1, __ATOMIC_RELEASE);
     }
     mwmr_unlock();
     return out;
+}
+
+const mwmr_pyapi *mwmr_python_bound(void) {
+    if (__atomic_load_n(&bound_, __ATOMIC_ACQUIRE)) return &api_;
+    mwmr_lock(); /* a copy of this binary loaded again while its instances live: bind the running interpreter */
+    if (!bound_ && mwmr_lib_symbol(NULL, "Py_IsInitialized") && !bind_all(NULL) && api_.Py_IsInitialized())
+        __atomic_store_n(&bound_, 1, __ATOMIC_RELEASE);
+    mwmr_unlock();
+    return bound_ ? &api_ : NULL;
 }
 
 int mwmr_python_alive(const mwmr_pyapi *api) { return api && api->Py_IsInitialized(); }

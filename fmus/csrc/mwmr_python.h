@@ -64,6 +64,9 @@ typedef struct {
  * or set.  Thread-safe: starting an interpreter is guarded per process (every mwmr binary in the process shares
  * the guard); a started one is never finalised. */
 const mwmr_pyapi *mwmr_python(const char *resources, const mwmr_model *model, char *why, size_t whylen);
+/* This binary's binding of the running interpreter (bound now if this copy of the binary was loaded after the
+ * interpreter started: a host that unloaded and reloaded it), or NULL when there is none. */
+const mwmr_pyapi *mwmr_python_bound(void);
 /* True while the interpreter can be used (false once the host's Python has been finalised at exit). */
 int mwmr_python_alive(const mwmr_pyapi *api);
 /* The pending exception as "Type: message" (malloc'ed; NULL if none), cleared; *interrupted (if given) tells

@@ -36,8 +36,11 @@ typedef enum {
     MWMR_PHASE_TERMINATED = 3
 } mwmr_phase;
 
-/* Where a binding sends its messages: status (as mwmr_status), the FMI log category, the text. */
-typedef void (*mwmr_log_fn)(void *sink, mwmr_status status, const char *category, const char *message);
+/* Where a binding sends its messages (the glue implements it): the sink given to create, the status, the FMI log
+ * category (NULL: the status's own), the text.  A function of the binary, not a pointer the slave keeps: a host
+ * may unload the binary while an instance lives and load it again, so a slave keeps nothing that points into the
+ * binary (its tables and functions are those of the copy each call comes through). */
+void mwmr_slave_log(void *sink, mwmr_status status, const char *category, const char *message);
 
 typedef struct mwmr_slave mwmr_slave;             /* one instance of a binding */
 typedef struct mwmr_slave_state mwmr_slave_state; /* a saved state of a slave (the binding's) */
@@ -48,8 +51,7 @@ typedef struct {
     const char *resources;     /* the FMU's resources folder (decoded from the resource URI), UTF-8 or bytes */
     const char *instance_name; /* checked UTF-8 by the glue */
     int visible;
-    mwmr_log_fn log;
-    void *sink;
+    void *sink; /* for mwmr_slave_log */
 } mwmr_slave_args;
 
 typedef struct {

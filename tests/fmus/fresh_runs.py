@@ -40,7 +40,7 @@ def mapped_copies(names) -> dict[str, int]:
 def main(runs: int, steps: int, paths: list[str]) -> None:
     names = [Path(p).stem for p in paths]
     samples, late = [], {}
-    for k in range(runs):
+    for k in range(runs + 1):  # (the last one, after the samples: the late imports)
         archives = [FMUArchive(p) for p in paths]
         try:
             for a in archives:
@@ -53,13 +53,13 @@ def main(runs: int, steps: int, paths: list[str]) -> None:
                 for i in range(steps):
                     c.do_step(i * h, h)
                 c.terminate()
-                if k == runs - 1:
+                if k == runs:
                     late.update(late_imports(a))
                 c.free()
         finally:
             for a in archives:
                 a.cleanup()
-        if (k + 1) % EVERY == 0:
+        if (k + 1) % EVERY == 0 and k < runs:
             gc.collect()
             samples.append((k + 1, rss(), mapped_copies(names)))
     print(json.dumps({"samples": samples, "late_imports": late}))

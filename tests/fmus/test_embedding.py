@@ -177,8 +177,7 @@ def test_different_fmus_instantiated_at_once_from_threads(threads_host, archives
 
 
 INTERRUPTED_SCRIPT = textwrap.dedent("""
-    import sys
-    from fmus.build import private_package, source_hash
+    import json, sys, zipfile
     from orchestration.loop.fmu import ComponentError, FMUArchive, FMUComponent
 
     archive = FMUArchive(sys.argv[1])
@@ -187,7 +186,9 @@ INTERRUPTED_SCRIPT = textwrap.dedent("""
     c.setup(0.0)
     c.enter_initialization()
     c.exit_initialization()
-    plant = sys.modules[private_package("MecanumPlant", source_hash()) + ".mwmr_blocks.plant"].Plant
+    # the FMU's own private package (its build record names it: this script may import another copy of the project)
+    package = json.loads(zipfile.ZipFile(sys.argv[1]).read("resources/mwmr_build.json"))["package"]
+    plant = sys.modules[package + ".mwmr_blocks.plant"].Plant
 
     def ctrl_c(*args, **kwargs):
         raise KeyboardInterrupt  # as Python's SIGINT handler raises it inside the FMU's code
@@ -435,17 +436,17 @@ def test_the_documented_set_up_runs_the_fmus_on_a_second_machine(second_machine,
 
 
 RUN_INTERRUPTED_SCRIPT = textwrap.dedent("""
-    import sys
-    import mwmr_blocks.plant
+    import json, sys, zipfile
+    from pathlib import Path
     from orchestration import api as mwmr
-    from fmus.build import private_package, source_hash
 
     fmu_dir = sys.argv[1]
     system = mwmr.scenario("paper").with_overrides(stop_time=1.0)
     try:
         for run in range(3):
             if run == 1:  # the second run's plant FMU meets a Ctrl-C inside its code (Python's default handler)
-                plant = sys.modules[private_package("MecanumPlant", source_hash()) + ".mwmr_blocks.plant"].Plant
+                record = zipfile.ZipFile(Path(fmu_dir) / "MecanumPlant.fmu").read("resources/mwmr_build.json")
+                plant = sys.modules[json.loads(record)["package"] + ".mwmr_blocks.plant"].Plant
                 update = plant.update
                 def ctrl_c(*args, **kwargs):
                     raise KeyboardInterrupt

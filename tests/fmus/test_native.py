@@ -30,6 +30,7 @@ from tests.golden.regenerate import WALL_CLOCK
 ROOT = Path(__file__).resolve().parents[2]
 HOST_SOURCE = Path(__file__).with_name("c_host.c")
 HOSTILE_SOURCE = Path(__file__).with_name("hostile_host.c")
+RELOAD_SOURCE = Path(__file__).with_name("reload_host.c")
 #: Communication steps the C host makes with each FMU.
 HOST_STEPS = 100
 #: Cycles and steps per cycle of the leak test; the growth is measured after the first LEAK_WARMUP cycles.
@@ -64,18 +65,23 @@ def memcheck_errors(log: str) -> list[str]:
             ("free'd" in b or "Invalid free" in b)]
 
 
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory):
+def compile_host(source: Path, tmp_path_factory) -> Path:
+    """A C host compiled with FMPy's FMI 2.0 headers (warnings as errors); skips without gcc."""
     gcc = shutil.which("gcc")
     if gcc is None:
         pytest.skip("gcc is not installed: the C host cannot be compiled")
     import fmpy
 
     headers = Path(fmpy.__file__).parent / "c-code"
-    exe = tmp_path_factory.mktemp("c_host") / "c_host"
-    subprocess.run([gcc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(HOST_SOURCE), f"-I{headers}", "-ldl"],
+    exe = tmp_path_factory.mktemp(source.stem) / source.stem
+    subprocess.run([gcc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(source), f"-I{headers}", "-ldl"],
                    check=True, capture_output=True, text=True)
     return exe
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    return compile_host(HOST_SOURCE, tmp_path_factory)
 
 
 def _spec(archive) -> tuple[list[str], list]:
@@ -119,9 +125,9 @@ def _fmpy_reference(archive, outputs) -> np.ndarray:
 
 
 def test_fmus_carry_the_projects_native_layer(fmu_paths):
-    """Each FMU's only binary is the project's layer: the 34 fmi2 functions of co-simulation exported (nothing
-    else), no libpython linked, no pythonfmu library, byte patch or file only it read; the record of the building
-    Python is there."""
+    """Each FMU's binaries are the project's layer and its process library: the layer exports the 34 fmi2
+    functions of co-simulation (nothing else), the process library its one symbol under its soname; neither links
+    libpython; no pythonfmu library, byte patch or file only it read; the record of the building Python is there."""
     import zipfile
 
     nm, ldd = shutil.which("nm"), shutil.which("ldd")
@@ -129,24 +135,43 @@ def test_fmus_carry_the_projects_native_layer(fmu_paths):
         with zipfile.ZipFile(path) as z:
             names = [n for n in z.namelist() if not n.endswith("/")]  # (the folders' own entries)
             lib = z.read(native.LINUX_BINARY.format(model=name))
+            process_lib = z.read(native.PROCESS_BINARY.format(platform=native.PLATFORM))
             info = json.loads(z.read(BUILD_INFO))
             record = z.read(native.PYTHON_RECORD).decode()
-        assert [n for n in names if n.startswith("binaries/")] == [native.LINUX_BINARY.format(model=name)]
+        assert sorted(n for n in names if n.startswith("binaries/")) == sorted(
+            [native.LINUX_BINARY.format(model=name), native.PROCESS_BINARY.format(platform=native.PLATFORM)])
         assert "resources/slavemodule.txt" not in names and f"resources/{name}.py" not in names
         assert "native_patch" not in info and "fmus/csrc" in info["native_layer"]
         assert f"libpython={native.libpython()}" in record.splitlines()
         if nm is None or ldd is None:
             pytest.skip("binutils' nm or ldd is not installed: the symbols are not read")
-        tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"mwmr-nm-{os.getpid()}-{name}.so"
-        tmp.write_bytes(lib)
-        try:
-            exported = subprocess.run([nm, "-D", "--defined-only", str(tmp)], capture_output=True, text=True,
-                                      check=True).stdout.split()[2::3]
-            linked = subprocess.run([ldd, str(tmp)], capture_output=True, text=True).stdout
-        finally:
-            tmp.unlink()
+        exported, linked = _dynamic_symbols(lib, f"{name}.so", nm, ldd)
         assert len(exported) == 34 and all(e.startswith("fmi2") for e in exported), exported
         assert "libpython" not in linked and "Py_" not in " ".join(exported)
+        exported, linked = _dynamic_symbols(process_lib, native.PROCESS_SONAME, nm, ldd)
+        assert exported == ["mwmr_process_state_v1"] and "libpython" not in linked
+        readelf = shutil.which("readelf")
+        if readelf:
+            tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"mwmr-readelf-{os.getpid()}.so"
+            tmp.write_bytes(process_lib)
+            try:
+                dynamic = subprocess.run([readelf, "-d", str(tmp)], capture_output=True, text=True).stdout
+            finally:
+                tmp.unlink()
+            assert f"[{native.PROCESS_SONAME}]" in dynamic  # its soname: found again whichever copy came first
+
+
+def _dynamic_symbols(data: bytes, label: str, nm: str, ldd: str) -> tuple[list[str], str]:
+    """The defined dynamic symbols of a shared library given as bytes, and what ``ldd`` says it links."""
+    tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"mwmr-nm-{os.getpid()}-{label}"
+    tmp.write_bytes(data)
+    try:
+        exported = subprocess.run([nm, "-D", "--defined-only", str(tmp)], capture_output=True, text=True,
+                                  check=True).stdout.split()[2::3]
+        linked = subprocess.run([ldd, str(tmp)], capture_output=True, text=True).stdout
+    finally:
+        tmp.unlink()
+    return exported, linked
 
 
 def test_the_layer_compiles_with_warnings_as_errors(tmp_path):
@@ -218,6 +243,26 @@ def test_c_host_runs_each_fmu_like_fmpy(c_host, archives):
         expected = _fmpy_reference(archives[name], outputs)
         assert got.shape == expected.shape == (HOST_STEPS + 1, 1 + len(outputs))
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12, err_msg=name)
+
+
+@pytest.mark.parametrize("name", ["MecanumPlant", "FormationMPC"])
+def test_a_host_that_unloads_the_binary_while_an_instance_lives_keeps_it(tmp_path_factory, archives, name):
+    """A host that dlclose()s an FMU's binary while an instance and an FMU state of it live, and loads it again
+    for a second instance (ecos does), goes on with both through the second copy: the binary is really unloaded
+    (nothing pins it), the instance, its state and the new one are the process's (the process library), and each
+    gives FMPy's numbers after HOST_STEPS steps, the restored one too."""
+    host = compile_host(RELOAD_SOURCE, tmp_path_factory)
+    spec, outputs = _spec(archives[name])
+    proc = subprocess.run([str(host), str(HOST_STEPS), *map(str, spec)], capture_output=True, text=True,
+                          env=host_env(), timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "process library" not in proc.stderr, proc.stderr[-2000:]
+    rows = {line.split(",")[0]: line.split(",")[1:] for line in proc.stdout.splitlines()}
+    assert rows["unloaded"] == ["1"], "the binary stayed loaded: the test tests nothing"
+    expected = _fmpy_reference(archives[name], outputs)[-1]
+    for label in ("A", "B", "B_restored"):
+        np.testing.assert_allclose(np.array(rows[label], dtype=float), expected, rtol=0, atol=1e-12,
+                                   err_msg=f"{name} {label}")
 
 
 @pytest.fixture(scope="module")
@@ -294,8 +339,9 @@ def test_instantiation_cycles_leak_neither_memory_nor_sys_path(fmu_paths, name):
 
 
 #: Runs of the fresh-extraction test, steps per run, and the bound of its RSS growth per run (bytes; every run once
-#: kept its four binaries mapped: about 370 kB per run).
-FRESH_RUNS, FRESH_STEPS, FRESH_BOUND = 120, 10, 8192
+#: kept its four binaries mapped: about 370 kB per run; measured now: about 0.8 kB per run, idle, and up to 11 kB
+#: on a loaded machine, the allocator's arenas growing in steps).
+FRESH_RUNS, FRESH_STEPS, FRESH_BOUND = 120, 10, 48 * 1024
 
 
 def test_runs_with_fresh_extractions_keep_no_binary_and_no_memory(fmu_paths):
