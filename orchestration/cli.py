@@ -142,8 +142,8 @@ def _run(args) -> int:
         if diff > REPLAY_TOLERANCE or result.status.status != args.case_row.get("status"):
             what = (f"{key} by {diff:.3g} (relative; more than {REPLAY_TOLERANCE:g})" if diff > REPLAY_TOLERANCE else
                     f"status {result.status.status}, the row's {args.case_row.get('status')}")
-            print(f"mwmr run: the replay differs from the case's row: {what}: made under other sources or another "
-                  f"engine?", file=sys.stderr)
+            print(f"mwmr run: the replay differs from the case's row: {what}: {_replay_cause(args)}",
+                  file=sys.stderr)
             return 1
         print(f"replay of case {args.case_row['id']}: its metrics equal the case's row (largest relative difference "
               f"{diff:.3g}), status {result.status.status} as recorded")
@@ -153,9 +153,28 @@ def _run(args) -> int:
     return 0
 
 
+def _replay_cause(args) -> str:
+    """Why a replay of a case may differ from its row, as far as can be told: its sweep ran another engine, or
+    under other sources or settings (the context its folder's spec.json records), or neither."""
+    from orchestration.campaigns.sweep import folder_context, folder_spec
+
+    folder = Path(args.case).parent.parent
+    spec = folder_spec(folder)
+    _, same = folder_context(folder, spec)
+    if args.engine != spec.engine:
+        return f"the sweep ran engine {spec.engine}, this replay {args.engine}"
+    if not same:
+        return ("the sweep's cases were made under other sources or another base system (the context its "
+                "spec.json records is not these sources' one)")
+    return ("same engine, sources and base system as the sweep: the run is not reproducible here (another "
+            "machine's floating point, or a bug: please report it)")
+
+
 def _os_error(exc: OSError) -> str:
-    """An OSError as one line naming the path and the reason."""
-    where = f"{exc.filename}: " if exc.filename else ""
+    """An OSError as one line naming the path and the reason (of a rename, its target: a temporary name is
+    nothing the user gave)."""
+    path = exc.filename2 or exc.filename
+    where = f"{path}: " if path else ""
     return f"{where}{exc.strerror or exc}"
 
 
@@ -228,26 +247,47 @@ def _compare(args) -> int:
 def _plot(args) -> int:
     from orchestration.results.figures import write_run_figures
     from orchestration.results.files import RunFilesError, load_run, record_files
+    from orchestration.results.result import MissingColumn
 
+    out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
     try:
         result = load_run(args.run_dir)
-    except RunFilesError as exc:
+        _check_folder_to_write(out, "--out" if args.out else "the figures folder")
+        paths = write_run_figures(result, out)
+        if args.animate:
+            from orchestration.results.animation import GIF_NAME, animate
+
+            paths.append(animate(result, out / GIF_NAME))
+    except MissingColumn as exc:
+        print(f"mwmr plot: {Path(args.run_dir) / 'results.csv'}: no column {exc.column!r}, which the figures of "
+              f"its run.json's system need: the two files are not of one run", file=sys.stderr)
+        return 2
+    except (RunFilesError, ValueError) as exc:
         print(f"mwmr plot: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
-    paths = write_run_figures(result, out)
-    if args.animate:
-        from orchestration.results.animation import GIF_NAME, animate
-
-        try:
-            paths.append(animate(result, out / GIF_NAME))
-        except ValueError as exc:
-            print(f"mwmr plot: {exc}", file=sys.stderr)
-            return 2
+    except OSError as exc:  # the figures could not be written there (what was written before stays whole)
+        print(f"mwmr plot: {_os_error(exc)}", file=sys.stderr)
+        return 1 if exc.errno in DISK_ERRNOS else 2
     if not args.out:  # the run folder's own figures: its run.json lists them (a later run replaces them)
         record_files(Path(args.run_dir), [f"figures/{p.name}" for p in paths])
     print(f"wrote {out} ({', '.join(p.name for p in paths)})")
     return 0
+
+
+#: The errors of a full disk or a failing device: the command's failure (exit 1), not the user's input (2).
+DISK_ERRNOS = (errno.ENOSPC, errno.EIO, errno.EDQUOT)
+
+
+def _check_folder_to_write(folder: Path, what: str) -> None:
+    """Refuse, before anything is drawn, a folder to write into that cannot be one: an existing file, or a path
+    below a file (one that cannot be made for another reason, under /proc say, fails as it is made: an OSError)."""
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{what} {folder} is a file, not a folder")
+    probe = folder.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ValueError(f"{what} {folder} lies below the file {probe}")
 
 
 def _export_ssp(args) -> int:
@@ -263,7 +303,7 @@ def _export_ssp(args) -> int:
     except OSError as exc:  # the archive could not be written: the old one, if any, is intact
         print(f"mwmr export-ssp: {args.out} not written: {exc.strerror or exc}", file=sys.stderr)
         # a full disk or an I/O error is the run's failure (1); a path that cannot be one is the user's (2)
-        return 1 if exc.errno in (errno.ENOSPC, errno.EIO, errno.EDQUOT) else 2
+        return 1 if exc.errno in DISK_ERRNOS else 2
     return 0
 
 
@@ -549,6 +589,12 @@ def main(argv: list[str] | None = None) -> int:
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+    except OSError as exc:  # a path a command was given or writes to that cannot be used, named in one line
+        print(f"mwmr {args.command}: {_os_error(exc)}", file=sys.stderr)
+        return 1 if exc.errno in DISK_ERRNOS else 2
+    except RecursionError:  # (every file the commands read goes through orchestration.inputs, which names it)
+        print(f"mwmr {args.command}: an input is nested too deeply to be followed", file=sys.stderr)
+        return 2
     finally:
         if in_main_thread():
             signal.signal(signal.SIGTERM, previous)

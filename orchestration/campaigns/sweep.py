@@ -40,7 +40,6 @@ import signal
 import sys
 import tempfile
 import time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -132,22 +131,30 @@ class SweepSpec:
 
 
 def load_spec(path: Path | str) -> SweepSpec:
-    path = Path(path)
+    from orchestration.inputs import InputFileError, read_toml
+
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a UTF-8 BOM (some editors write one) is no error
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise SpecError(f"{path}: cannot be read as TOML: {exc}") from None
+        data = read_toml(path, "sweep spec")
+    except InputFileError as exc:
+        raise SpecError(str(exc)) from None
     return spec_from_dict(data, str(path))
 
 
-def spec_from_dict(data: dict, source: str) -> SweepSpec:
+def spec_from_dict(data: dict, source: str, resolve_base: bool = True) -> SweepSpec:
     def fail(entry, what):
         raise SpecError(f"{source}: {entry}: {what}")
 
+    if not isinstance(data, dict):
+        fail("top level", f"a {type(data).__name__}, not a table")
     unknown = set(data) - {"sweep", "vary", "requirements"}
     if unknown:
         fail("top level", f"unknown key(s) {', '.join(sorted(unknown))}")
+    for table in ("sweep", "vary", "requirements"):
+        if not isinstance(data.get(table, {}), dict):
+            fail(table, f"{data[table]!r} must be a table")
     head = data.get("sweep", {})
+    if "name" in head and not (isinstance(head["name"], str) and head["name"]):
+        fail("sweep.name", f"{head['name']!r} must be a non-empty string")
     unknown = set(head) - _SWEEP_KEYS
     if unknown:
         fail("sweep", f"unknown key(s) {', '.join(sorted(unknown))}")
@@ -195,10 +202,11 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
     from orchestration.campaigns.robustness import Requirements
     from orchestration.systems.scenarios import resolve
 
-    try:
-        resolve(head["base"])
-    except ValueError as exc:
-        fail("sweep.base", str(exc))
+    if resolve_base:
+        try:
+            resolve(head["base"])
+        except ValueError as exc:
+            fail("sweep.base", str(exc))
     req = data.get("requirements", {})
     if not isinstance(req, dict):
         fail("requirements", "must be a table")
@@ -208,7 +216,7 @@ def spec_from_dict(data: dict, source: str) -> SweepSpec:
                              f"{', '.join(f.name for f in dataclasses.fields(Requirements))}")
     try:
         Requirements(**req)
-    except ValueError as exc:
+    except (TypeError, ValueError) as exc:
         fail("requirements", str(exc))
     return SweepSpec(name=str(head.get("name", Path(source).stem)), base=head["base"], samples=samples, seed=seed,
                      engine=engine, stop_time=None if stop is None else float(stop), grid=grid, random=rand,
@@ -242,11 +250,12 @@ def context_hash(spec: SweepSpec) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
-def expand(spec: SweepSpec, limit: int | None = None) -> Iterator[dict]:
+def expand(spec: SweepSpec, limit: int | None = None, context: str | None = None) -> Iterator[dict]:
     """The cases of a spec, in a fixed order, one at a time (``limit``: only the first ones are made):
-    ``{"id": ..., "sample": s, <quantity>: value, ...}``."""
+    ``{"id": ..., "sample": s, <quantity>: value, ...}``; ``context``: the :func:`context_hash` their ids are made
+    with (default: this spec's under these sources; a sweep folder records the one its cases were made with)."""
     names = sorted(spec.grid)
-    context = context_hash(spec)
+    context = context_hash(spec) if context is None else context
     n = 0
     for s in range(spec.samples):
         rng = np.random.default_rng([spec.seed, s])
@@ -336,18 +345,100 @@ def row_metrics(result, metrics: dict) -> dict:
 
 def load_case(path: Path | str):
     """The sweep spec, the case row and the system of the case file ``DIR/cases/<id>.json`` (its sweep's
-    ``DIR/spec.json`` says the rest), for ``mwmr run --case``; SpecError when either cannot be read."""
+    ``DIR/spec.json`` says the rest), for ``mwmr run --case``; SpecError when either cannot be read, or when the
+    row is not the case its folder's spec makes under its id (an edited id or value, a value of the wrong type,
+    a case of another sweep): :func:`check_row`."""
+    from orchestration.inputs import InputFileError, read_json
+
     path = Path(path)
+    where = "DIR/cases/<id>.json beside DIR/spec.json"
     try:
-        row = json.loads(path.read_text(encoding="utf-8-sig"))
-        spec = folder_spec(path.parent.parent)
-    except (OSError, ValueError) as exc:  # (SpecError is a ValueError)
-        raise SpecError(f"{path}: not a case of a sweep folder (DIR/cases/<id>.json beside DIR/spec.json): {exc}") \
-            from None
-    if not (isinstance(row, dict) and isinstance(row.get("id"), str) and "sample" in row):
-        raise SpecError(f"{path}: no case row of mwmr sweep")
+        row = read_json(path, "case file", table=False)
+    except InputFileError as exc:
+        raise SpecError(f"{exc} (a case of a sweep folder: {where})") from None
+    folder = path.parent.parent
+    if not (folder / "spec.json").exists():
+        raise SpecError(f"{path}: not a case of a sweep folder ({where}): no {folder / 'spec.json'}")
+    spec = folder_spec(folder)
+    problem = check_row(row, path, folder_cases(folder, spec))
+    if problem:
+        raise SpecError(problem)
     case = {k: v for k, v in row.items() if k == "id" or k == "sample" or k in QUANTITIES}
     return spec, row, case_system(spec, case)
+
+
+#: The keys of a case row that are neither metrics nor varied quantities, with the types they must have.
+_ROW_TEXT = ("id", "status", "error")
+_ROW_FLAGS = ("success",)
+
+
+def check_row(row, path: Path, cases: dict[str, dict] | None) -> str | None:
+    """What is wrong with the case row ``row`` read from ``path`` (None: nothing): not a table, an id that is not
+    its file's name, a status that is none of :data:`~orchestration.results.status.STATUSES`, a metric that is not
+    a number; and, given the ``cases`` its folder's spec makes (by id; None: not known), an id that is none of them
+    or a sample or varied value other than that case's (an edited file, or one of another sweep)."""
+    from orchestration.results.status import STATUSES
+
+    if not isinstance(row, dict):
+        return f"{path}: no case row of mwmr sweep (a JSON {type(row).__name__}, not a table)"
+    if row.get("id") != path.stem:
+        return f"{path}: its id {row.get('id')!r} is not its file's name ({path.stem!r})"
+    if row.get("status") not in STATUSES:
+        return f"{path}: its status {row.get('status')!r} is none of {', '.join(STATUSES)}"
+    for key, value in row.items():
+        if key in _ROW_TEXT or key in QUANTITIES or key == "sample":
+            continue
+        if key in _ROW_FLAGS or key.startswith("req_"):
+            ok = isinstance(value, bool) or value is None
+        else:  # a metric: a number (NaN too), or null where there is none
+            ok = value is None or (isinstance(value, (int, float)) and not isinstance(value, bool))
+        if not ok:
+            return f"{path}: its {key} is {value!r}, not a {'flag' if key in _ROW_FLAGS else 'number'}"
+    if not isinstance(row.get("error", ""), str):
+        return f"{path}: its error is {row['error']!r}, not a text"
+    if cases is None:
+        return None
+    case = cases.get(row["id"])
+    if case is None:
+        return (f"{path}: its id {row['id']!r} is none of the {len(cases)} cases its folder's spec.json makes (an "
+                f"edited id, or a case of another sweep)")
+    for key in sorted({k for k in row if k in QUANTITIES or k == "sample"} | set(case) - {"id"}):
+        got, want = row.get(key, "<missing>"), case.get(key, "<none>")
+        if type(got) is not type(want) or got != want:
+            return (f"{path}: its {key} is {got!r}; case {row['id']} of its folder's spec.json has {want!r} (an "
+                    f"edited value, or a case of another sweep)")
+    return None
+
+
+def folder_context(out: Path, spec: SweepSpec) -> tuple[str, bool]:
+    """The context hash the cases of the sweep folder ``out`` were made with (its spec.json's ``context``; a folder
+    of an earlier version records none: this spec's under these sources then) and whether these sources and
+    settings make the same one."""
+    from orchestration.inputs import InputFileError, read_json
+
+    try:
+        recorded = read_json(Path(out) / "spec.json", "spec.json").get("context")
+    except InputFileError:
+        recorded = None
+    try:
+        now = context_hash(spec)
+    except ValueError:  # the base cannot be resolved from here (a system file given by a relative path)
+        now = None
+    if not isinstance(recorded, str):
+        return now, True
+    return recorded, recorded == now
+
+
+def folder_cases(out: Path, spec: SweepSpec) -> dict[str, dict] | None:
+    """The cases the spec of the sweep folder ``out`` makes, by id, with the context its cases were made with
+    (None when it cannot be known: an earlier version's folder whose base cannot be resolved from here)."""
+    context, _ = folder_context(out, spec)
+    if context is None:
+        return None
+    from orchestration.inputs import read_json
+
+    count = read_json(Path(out) / "spec.json", "spec.json").get("cases")  # (None, in an early folder: all)
+    return {c["id"]: c for c in expand(spec, count, context)}
 
 
 #: How close a replay's metrics must be to its case row's, relative to max(1, |value|) (``mwmr run --case``).
@@ -380,19 +471,24 @@ def apply_requirements(row: dict, spec: SweepSpec) -> dict:
     return apply(row, spec.rules())
 
 
-def finished_rows(out: Path) -> dict[str, dict]:
-    """The case rows already in ``out/cases``; a file that is not one (unreadable, not JSON, or JSON that is no
-    case row) is named on stderr and its case run again."""
+def finished_rows(out: Path, cases: dict[str, dict] | None = None, strict: bool = False) -> dict[str, dict]:
+    """The case rows already in ``out/cases``, each checked (:func:`check_row`, against ``cases`` when given).
+    A file that is none (unreadable, not JSON, or not a case of this sweep) is named on stderr and its case run
+    again; with ``strict`` (a report, which runs nothing) it is refused: SpecError naming it and what is wrong."""
+    from orchestration.inputs import InputFileError, read_json
+
     rows = {}
     for f in sorted((out / "cases").glob("*.json")):
         try:
-            row = json.loads(f.read_text(encoding="utf-8-sig"))
-        except (OSError, ValueError) as exc:
-            print(f"mwmr sweep: warning: {f} cannot be read ({exc}); its case is run again", file=sys.stderr)
-            continue
-        if not (isinstance(row, dict) and isinstance(row.get("id"), str) and row["id"] == f.stem
-                and isinstance(row.get("status"), str)):
-            print(f"mwmr sweep: warning: {f} is no case row of mwmr sweep; its case is run again", file=sys.stderr)
+            row = read_json(f, "case file", table=False)
+            problem = check_row(row, f, cases)
+        except InputFileError as exc:
+            problem = str(exc)
+        if problem and strict:
+            raise SpecError(f"{problem}: no report is made from it (remove the file, or run the sweep again into "
+                            f"{out}: it runs that case again)")
+        if problem:
+            print(f"mwmr sweep: warning: {problem}; its case is run again", file=sys.stderr)
             continue
         rows[row["id"]] = row
     return rows
@@ -555,10 +651,12 @@ def _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_
 
     from fmus.build import ensure_built, resolve_fmu_dir
 
-    cases = list(expand(spec, limit))
-    done = finished_rows(out)
+    context = context_hash(spec)
+    cases = list(expand(spec, limit, context))
+    done = finished_rows(out, {c["id"]: c for c in cases})
     todo = [c for c in cases if c["id"] not in done or (done[c["id"]]["status"] != "ok" and not keep_failed)]
-    atomic_write_text(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases)}, indent=2))
+    atomic_write_text(out / "spec.json", json.dumps({**dataclasses.asdict(spec), "cases": len(cases),
+                                                     "context": context}, indent=2))
 
     fmu_dir = str(resolve_fmu_dir(fmu_dir).resolve())
     if spec.engine == "fmpy":
@@ -606,13 +704,35 @@ def write_outputs(spec: SweepSpec, rows: list[dict], out: Path) -> None:
 
 def folder_spec(out: Path) -> SweepSpec:
     """The spec a sweep folder was made with, from its ``spec.json`` (what :func:`sweep` writes there: the spec's
-    fields and the case count); SpecError when it cannot be read."""
+    fields, the case count and the context of its ids), checked as a spec file is (:func:`spec_from_dict`, the
+    base not resolved: a report is made where the folder is); SpecError naming the field when it is not one."""
+    from orchestration.inputs import InputFileError, read_json
+
+    path = Path(out) / "spec.json"
     try:
-        data = json.loads((Path(out) / "spec.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise SpecError(f"{out}: not a sweep folder (spec.json cannot be read: {exc})") from None
-    known = {f.name for f in dataclasses.fields(SweepSpec)}
-    return SweepSpec(**{k: v for k, v in data.items() if k in known})
+        data = read_json(path, "spec.json")
+    except InputFileError as exc:
+        raise SpecError(f"{out}: not a sweep folder: {exc}") from None
+    fields = {f.name for f in dataclasses.fields(SweepSpec)}
+    unknown = set(data) - fields - {"cases", "context"}
+    if unknown:
+        raise SpecError(f"{path}: unknown key(s) {', '.join(sorted(unknown))}: not the spec.json of mwmr sweep")
+    for key in ("grid", "random", "requirements"):
+        if not isinstance(data.get(key, {}), dict):
+            raise SpecError(f"{path}: its {key} is {data[key]!r}, not a table")
+    both = set(data.get("grid", {})) & set(data.get("random", {}))
+    if both:
+        raise SpecError(f"{path}: {', '.join(sorted(both))} both in grid and random")
+    cases = data.get("cases", 0)
+    if isinstance(cases, bool) or not isinstance(cases, int) or cases < 0:
+        raise SpecError(f"{path}: its cases is {cases!r}, not a case count")
+    if not isinstance(data.get("context", ""), str) or not isinstance(data.get("source", ""), str):
+        raise SpecError(f"{path}: its context and source must be texts")
+    head = {k: data[k] for k in _SWEEP_KEYS if data.get(k) is not None}
+    spec = spec_from_dict({"sweep": head, "vary": {**data.get("grid", {}), **data.get("random", {})},
+                           "requirements": data.get("requirements", {})}, str(path), resolve_base=False)
+    spec.source = data.get("source", spec.source)
+    return spec
 
 
 def report(out: Path | str) -> dict:
@@ -620,7 +740,7 @@ def report(out: Path | str) -> dict:
     ``spec.json``, running nothing (``mwmr sweep --report DIR``)."""
     out = Path(out)
     spec = folder_spec(out)
-    rows = [apply_requirements(r, spec) for r in finished_rows(out).values()]
+    rows = [apply_requirements(r, spec) for r in finished_rows(out, folder_cases(out, spec), strict=True).values()]
     if not rows:
         raise SpecError(f"{out}: no case file in {out / 'cases'}")
     summary = write_summary(out, rows)

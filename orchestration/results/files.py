@@ -10,6 +10,7 @@ import math
 import platform
 import shutil
 import uuid
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -129,24 +130,65 @@ def load_run(out_dir: Path | str):
     metrics after the fact.  The system is rebuilt from ``run.json`` as recorded (not validated again, so a
     folder written by an older version still reads)."""
 
+    from orchestration.inputs import InputFileError, read_json
+
     out = Path(out_dir)
     try:
-        info = json.loads((out / "run.json").read_text())
+        info = read_json(out / "run.json", "run.json")
+    except InputFileError as exc:
+        raise RunFilesError(f"{out}: not a readable run folder: {exc}") from None
+    try:
         sd = info["system"]
         system = System(name=sd["name"], components=[Component(**c) for c in sd["components"]],
                         connections=[Connection.parse(c) for c in sd["connections"]], start_time=sd["start_time"],
                         stop_time=sd["stop_time"], step=sd["step"], coupling=sd["coupling"],
                         source=sd.get("source", "<recorded>"))
-        with open(out / "results.csv", newline="") as fh:
-            header = next(csv.reader(fh))
-        data = np.loadtxt(out / "results.csv", delimiter=",", skiprows=1, ndmin=2)
-    except (OSError, ValueError, KeyError, TypeError, StopIteration) as exc:
-        raise RunFilesError(f"{out}: not a readable run folder (results.csv, run.json): {type(exc).__name__}: {exc}") \
-            from None
-    if header[0] != "time" or data.shape[1] != len(header):
-        raise RunFilesError(f"{out / 'results.csv'}: {len(header)} columns in the header, rows of {data.shape[1]}")
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise RunFilesError(f"{out / 'run.json'}: not the run.json of an mwmr run (its system cannot be read: "
+                            f"{type(exc).__name__}: {exc})") from None
+    header, data = read_results(out / "results.csv")
     return RunResult(system, info.get("engine", "?"), header[1:], data, RunStatus.from_dict(info.get("status", {})),
                      info.get("wall_time_s", math.nan), info.get("parameters", {}))
+
+
+def read_results(path: Path) -> tuple[list[str], np.ndarray]:
+    """The header and the rows of a ``results.csv``; RunFilesError naming the file and what is wrong: it cannot be
+    read, it is empty, its first column is not ``time``, it has no rows, a value is not a number, a row has another
+    number of columns, or its time does not increase from row to row."""
+    try:
+        with open(path, newline="") as fh:
+            first = fh.readline()
+            if not first:
+                raise RunFilesError(f"{path}: empty (not even a header)")
+            header = next(csv.reader([first]))
+            if header[0] != "time":
+                raise RunFilesError(f"{path}: its first column is {header[0]!r}, not time: not an mwmr results file")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # (numpy warns of a file without rows: said below, in one line)
+                data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    except RunFilesError:
+        raise
+    except IsADirectoryError:
+        raise RunFilesError(f"{path}: a folder, not the results file") from None
+    except FileNotFoundError:
+        raise RunFilesError(f"{path}: missing (the run folder holds no results)") from None
+    except OSError as exc:
+        raise RunFilesError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise RunFilesError(f"{path}: not text (byte {exc.start}: {exc.reason})") from None
+    except ValueError as exc:  # numpy names the row (0: the first after the header) and the column
+        raise RunFilesError(f"{path}: {exc}") from None
+    if data.size == 0:
+        raise RunFilesError(f"{path}: a header and no rows")
+    if data.shape[1] != len(header):
+        raise RunFilesError(f"{path}: {len(header)} columns in the header, rows of {data.shape[1]}")
+    steps = np.diff(data[:, 0])
+    bad = np.flatnonzero(~(steps > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise RunFilesError(f"{path}: time does not increase at line {i + 3} (t = {float(data[i + 1, 0])!r} after "
+                            f"{float(data[i, 0])!r})")
+    return header, data
 
 
 def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: bool = True) -> dict:

@@ -12,6 +12,17 @@ from orchestration.results.status import RunStatus
 from orchestration.systems.system import System
 
 
+class MissingColumn(KeyError):
+    """A column the reader asked for that the run did not record (``column``: its name)."""
+
+    def __init__(self, column: str):
+        super().__init__(f"no recorded column {column!r}")
+        self.column = column
+
+    def __str__(self) -> str:  # (KeyError's own quotes the message again)
+        return str(self.args[0])
+
+
 @dataclass
 class RunResult:
     """Recorded outputs (``data[:, 0]`` is time) with the run's status."""
@@ -47,7 +58,7 @@ class RunResult:
         try:
             return self.data[:, 1 + self.columns.index(column)]
         except ValueError:
-            raise KeyError(f"no recorded column {column!r}") from None
+            raise MissingColumn(column) from None
 
     def to_numpy(self) -> np.ndarray:
         """The recorded rows as one float array (a copy): column 0 is time, then :attr:`columns` in order."""

@@ -43,7 +43,7 @@ import collections
 
 import dataclasses
 import math
-import tomllib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -251,10 +251,19 @@ def _fail(system: System, entry: str, what: str) -> None:
     raise SystemError_(f"{system.source}: {entry}: {what}")
 
 
+#: A system's name: it names the run's folder (out/<name>), so a plain file name, never a path.
+SYSTEM_NAME = re.compile(r"[^/\\\x00-\x1f.][^/\\\x00-\x1f]{0,199}")
+
+
 def validate(system: System) -> None:
-    """Check names, parameters (name and type), steps, connections (existence, direction, units)."""
+    """Check names, parameters (name and type), steps, connections (existence, direction, units, no component fed
+    by itself)."""
     from fmus import FMU_NAMES
 
+    if not (isinstance(system.name, str) and SYSTEM_NAME.fullmatch(system.name)):
+        _fail(system, "system.name", f"{system.name!r} must be a plain name (no '/' or '\\', no control "
+                                     "character, not starting with '.', at most 200 characters): it names the run's "
+                                     "folder out/<name>, and a path there would write elsewhere")
     if system.coupling not in COUPLINGS:
         _fail(system, "system.coupling", f"{system.coupling!r} is not one of {', '.join(COUPLINGS)}")
     for key in ("start_time", "stop_time", "step"):
@@ -337,6 +346,9 @@ def validate(system: System) -> None:
                 _fail(system, entry, f"{comp} ({by_name[comp].fmu}) has no variable {var!r}")
             if vars_[var]["causality"] != role:
                 _fail(system, entry, f"{comp}.{var} is a {vars_[var]['causality']}, not an {role}")
+        if conn.src == conn.dst:
+            _fail(system, entry, f"{conn.dst}'s input {conn.dst_var} is fed by its own output {conn.src_var}: a "
+                                 "component's inputs come from other components (or a constant in its 'inputs')")
         u_src = iface(by_name[conn.src].fmu)[conn.src_var]["unit"]
         u_dst = iface(by_name[conn.dst].fmu)[conn.dst_var]["unit"]
         if u_src != u_dst:
@@ -456,13 +468,11 @@ def from_dict(data: dict, source: str) -> System:
 
 
 def load(path: Path | str) -> System:
+    from orchestration.inputs import InputFileError, read_toml
+
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a UTF-8 BOM (some editors write one) is no error
-    except tomllib.TOMLDecodeError as exc:
-        raise SystemError_(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise SystemError_(f"{path}: not a text file (a system file is TOML)") from None
-    except OSError as exc:
-        raise SystemError_(f"{path}: cannot be read: {exc.strerror or exc}") from None
+        data = read_toml(path, "system file")
+    except InputFileError as exc:
+        raise SystemError_(str(exc)) from None
     return from_dict(data, str(path))
