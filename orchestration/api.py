@@ -43,6 +43,7 @@ from mwmr_blocks.params import (ControllerParams, DisturbanceParams, ESOASMCPara
                                 ParameterError, PlantParams, RATSMCParams, RobotParams, SMCParams)
 from mwmr_blocks.qp import BACKENDS
 from mwmr_blocks.registry import CONTROL_LAWS
+from orchestration import arguments as arg
 from orchestration.campaigns.sweep import SweepSpec, load_spec, spec_from_dict
 from orchestration.campaigns.sweep import sweep as run_sweep
 from orchestration.loop.engines import ENGINES
@@ -83,28 +84,29 @@ QP_BACKENDS: tuple[str, ...] = tuple(BACKENDS)
 
 def scenario(name_or_file: str | Path) -> System:
     """A built-in scenario by name (:data:`SCENARIOS`) or a system file (TOML) by path, validated."""
-    return resolve(str(name_or_file))
+    return resolve(str(arg.path("name_or_file", name_or_file, optional=False)))
 
 
 def load_system(path: str | Path) -> System:
     """The system of a TOML file, validated (:class:`SystemError_` names the file, the entry and the problem)."""
-    return load(path)
+    return load(arg.path("path", path, optional=False))
 
 
 def metrics(result: RunResult) -> dict:
     """The metrics of a run (what ``metrics.json`` holds): per follower Table 3 (``table3``), Table 2 (``table2``),
     the formation error, the torques, constraint (3) and the QP failures."""
-    return compute_metrics(result)
+    return compute_metrics(arg.instance("result", result, RunResult, " (what run returns)"))
 
 
 def summary(result: RunResult) -> list[str]:
     """The lines ``mwmr run`` prints for a run (its metrics, per follower)."""
-    return summary_lines(compute_metrics(result))
+    return summary_lines(metrics(result))
 
 
 def figures(result: RunResult, out_dir: str | Path) -> list[Path]:
     """Draw a run's figures (trajectories, formation error, torques, QP) into ``out_dir``; their paths."""
-    return write_run_figures(result, out_dir)
+    arg.instance("result", result, RunResult, " (what run returns)")
+    return write_run_figures(result, Path(arg.path("out_dir", out_dir, optional=False)))
 
 
 def sweep(spec, out_dir: str | Path, *, scheduler: str | None = None, workers: int | None = None,
@@ -118,7 +120,18 @@ def sweep(spec, out_dir: str | Path, *, scheduler: str | None = None, workers: i
     if isinstance(spec, dict):
         spec = spec_from_dict(spec, "<api>")
     elif not isinstance(spec, SweepSpec):
-        spec = load_spec(spec)
+        spec = load_spec(arg.path("spec", spec, optional=False))
+    arg.path("out_dir", out_dir, optional=False)
+    arg.path("fmu_dir", fmu_dir)
+    for name, value in (("workers", workers), ("limit", limit)):
+        if value is not None:
+            arg.whole(name, value)
+    if stop_time is not None:
+        arg.positive("stop_time", stop_time)
+    if scheduler is not None:
+        arg.text("scheduler", scheduler)
+    for name, value in (("keep_failed", keep_failed), ("report", report)):
+        arg.flag(name, value)
     return run_sweep(spec, Path(out_dir), scheduler=scheduler, workers=workers, limit=limit, stop_time=stop_time,
                      fmu_dir=fmu_dir, progress=progress, keep_failed=keep_failed, report=report)
 

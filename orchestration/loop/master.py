@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestration import arguments as arg
 from orchestration import interrupt
 from orchestration.loop.divergence import Monitor
 from orchestration.loop.engines import (
@@ -77,6 +78,21 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     ``processes``: split the followers over so many worker processes, each with its own leader
     (:mod:`orchestration.loop.parallel`; the same result, bit for bit; engines ``fmpy`` and ``direct``).
     ``progress`` may also be a :class:`~orchestration.loop.progress.Progress` to report to."""
+    arg.instance("system", system, System, " (api.scenario('paper'), api.load_system(FILE), api.formation(n))")
+    arg.text("engine", engine)
+    arg.path("fmu_dir", fmu_dir)
+    arg.path("csv_path", csv_path)
+    arg.path("workdir", workdir)
+    processes = arg.whole("processes", processes)
+    output_every = arg.whole("output_every", output_every)
+    if keep_every is not None:
+        keep_every = arg.whole("keep_every", keep_every)
+    arg.flag("zero_initial_inputs", zero_initial_inputs)
+    if progress is not None and not isinstance(progress, (bool, Progress)):
+        raise TypeError(f"progress must be True, False, None or a Progress, not {type(progress).__name__} "
+                        f"{progress!r}")
+    if archives is not None and not isinstance(archives, dict):
+        raise TypeError(f"archives must be a dict of FMUArchive by model name, not {type(archives).__name__}")
     engine_name = engine
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is invalid: must be one of {', '.join(ENGINES)}")

@@ -64,8 +64,14 @@ def paper(step: float = PAPER_STEP, method: str = PAPER_METHOD, name: str = "pap
 
 def formation(n_followers: int = 4, step: float = PAPER_STEP, method: str = PAPER_METHOD,
               name: str = "formation") -> System:
-    """One leader and ``n_followers`` followers.  The first four take :data:`FORMATION_OFFSETS` and
+    """One leader and ``n_followers`` followers (at least one).  The first four take :data:`FORMATION_OFFSETS` and
     :data:`FORMATION_STARTS`; further ones are placed on a grid behind the leader."""
+    from orchestration import arguments as arg
+
+    n_followers = arg.whole("n_followers", n_followers)
+    step = arg.positive("step", step)
+    arg.text("method", method)
+    arg.text("name", name)
     comps = [Component("leader", "MecanumLeader", {}, step)]
     conns: list[Connection] = []
     for i in range(1, n_followers + 1):

@@ -126,3 +126,47 @@ def test_drawing_from_the_api_keeps_the_users_matplotlib_backend(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip() == "svg" and (tmp_path / "a.gif").is_file()
     assert len(list((tmp_path / "f").iterdir())) == 4
+
+
+#: Wrong arguments to the API: (call, exception, the argument its message names). Each is refused at the door,
+#: before anything runs, with a TypeError (a wrong type) or a ValueError (a value out of range).
+_SHORT = {"stop_time": 0.1}
+WRONG_ARGUMENTS = {
+    "run of a name": (lambda api: api.run("paper"), TypeError, "system"),
+    "run with processes=True": (lambda api: api.run(api.paper().with_overrides(**_SHORT), processes=True),
+                                TypeError, "processes"),
+    "run with processes=0": (lambda api: api.run(api.paper().with_overrides(**_SHORT), processes=0), ValueError,
+                             "processes"),
+    "run with output_every 0.5": (lambda api: api.run(api.paper().with_overrides(**_SHORT), output_every=0.5),
+                                  TypeError, "output_every"),
+    "run with engine None": (lambda api: api.run(api.paper().with_overrides(**_SHORT), engine=None), TypeError,
+                             "engine"),
+    "run with a csv_path number": (lambda api: api.run(api.paper().with_overrides(**_SHORT), csv_path=3),
+                                   TypeError, "csv_path"),
+    "run with progress 'yes'": (lambda api: api.run(api.paper().with_overrides(**_SHORT), progress="yes"),
+                                TypeError, "progress"),
+    "formation(0)": (lambda api: api.formation(0), ValueError, "n_followers"),
+    "formation(-1)": (lambda api: api.formation(-1), ValueError, "n_followers"),
+    "formation(2.5)": (lambda api: api.formation(2.5), TypeError, "n_followers"),
+    "formation(True)": (lambda api: api.formation(True), TypeError, "n_followers"),
+    "paper with a string step": (lambda api: api.paper(step="0.01"), TypeError, "step"),
+    "paper with step 0": (lambda api: api.paper(step=0.0), ValueError, "step"),
+    "scenario of a number": (lambda api: api.scenario(5), TypeError, "name_or_file"),
+    "metrics of a dict": (lambda api: api.metrics({}), TypeError, "result"),
+    "sweep with workers=True": (lambda api: api.sweep({"sweep": {"base": "paper"}}, "unused", workers=True),
+                                TypeError, "workers"),
+    "sweep with limit=0": (lambda api: api.sweep({"sweep": {"base": "paper"}}, "unused", limit=0), ValueError,
+                           "limit"),
+}
+
+
+@pytest.mark.parametrize("case", list(WRONG_ARGUMENTS))
+def test_wrong_arguments_are_refused_naming_them(case, tmp_path, monkeypatch):
+    from orchestration import api
+
+    monkeypatch.chdir(tmp_path)
+    call, error, named = WRONG_ARGUMENTS[case]
+    with pytest.raises(error) as info:
+        call(api)
+    assert type(info.value) is error and str(info.value).startswith(named), str(info.value)
+    assert not any(tmp_path.iterdir())  # nothing ran, nothing was written
