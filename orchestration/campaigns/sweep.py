@@ -575,6 +575,7 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
 
     if stop_time is not None:
         spec = dataclasses.replace(spec, stop_time=float(stop_time))
+    _check_base(spec)
     out = Path(out)
     total = case_count(spec)
     if total > MAX_CASES and limit is None:
@@ -585,6 +586,19 @@ def sweep(spec: SweepSpec, out: Path | str, scheduler: str | None = None, worker
 
     with locked(out, SWEEP_LOCK):  # one sweep per folder (FolderInUse names the other one)
         return _sweep_locked(spec, out, scheduler, workers, limit, fmu_dir, progress, keep_failed, report)
+
+
+def _check_base(spec: SweepSpec) -> None:
+    """Refuse, before any cluster starts, a sweep whose base system cannot run with its stop time (infinite, or
+    not a whole number of base steps): every case would fail alike. (A varied value that is out of range fails
+    its own cases only, each recorded.)"""
+    from orchestration.systems.scenarios import resolve
+    from orchestration.systems.system import validate
+
+    try:
+        validate(resolve(spec.base).with_overrides(stop_time=spec.stop_time))
+    except ValueError as exc:
+        raise SpecError(f"{spec.source}: no case can run: {exc}") from None
 
 
 def _run_cases(spec, spec_dict, todo, done, out, scheduler, workers, fmu_dir, progress, work, scratch) -> int:

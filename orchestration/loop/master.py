@@ -33,6 +33,7 @@ from orchestration.loop.progress import Progress
 from orchestration.results.metrics import MetricsAccumulator
 from orchestration.results.record import Record, WriterError
 from orchestration.results.result import RunResult
+from orchestration.results.status import Diverged
 from orchestration.systems.system import (
     COUPLINGS,
     System,
@@ -58,6 +59,15 @@ def _available_memory() -> int:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - not on Linux
         return 1 << 62
+
+
+def blow_up(failure: StepFailure, columns: list[str], values: np.ndarray) -> Diverged:
+    """A component whose numbers overflowed (``failure.numerical``) as the divergence it is: the signal of the last
+    recorded row ``values`` that is largest in magnitude (a non-finite one first), named with the failure."""
+    magnitude = np.where(np.isfinite(values), np.abs(values), np.inf)
+    i = int(np.argmax(magnitude))
+    return Diverged(failure.time if failure.time is not None else float("nan"), columns[i], float(values[i]),
+                    f"the largest signal when {failure.component}'s {failure.call} overflowed: {failure.message}")
 
 
 def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None, progress: bool | None = None,
@@ -117,7 +127,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     parameters = {c.name: dict(c.parameters) for c in system.components}
     status = RunStatus()
     columns: list[str] = []
-    record = acc = bar = None
+    record = acc = bar = values = None
     k = 0
     loop_time = float("nan")
     # input errors (a corrupt FMU archive, a missing package) raise here, before anything runs
@@ -151,6 +161,7 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
         if not complete:  # the run ended before every component had stepped: NaN where still unknown
             initial = engine.initial_values(final=True)
         record.append(t0, initial)
+        values = initial  # (the last row recorded: what a blow-up is read from)
         monitor.start(t0, initial, check=complete)
         for j, values in enumerate(early):
             record.append(t0 + (j + 1) * h, values)
@@ -173,6 +184,8 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
                 bar.update(min(PROGRESS_EVERY, n_steps - k))
         loop_time = _time.perf_counter() - loop_start
     except Exception as exc:  # a failure, a divergence, an interruption: still a readable partial result
+        if isinstance(exc, StepFailure) and exc.numerical and values is not None:
+            exc = blow_up(exc, columns, values)
         status = RunStatus.from_exception(exc)
     except KeyboardInterrupt:  # outside stop_on_signals
         status = RunStatus.from_exception(Interrupted(signal.SIGINT, t0 + k * h))

@@ -18,11 +18,18 @@ from typing import Any
 STATUSES = ("ok", "failed", "diverged", "interrupted")
 
 
-class StepFailure(RuntimeError):
-    """A component failed: which one, in which call, at what time, and why."""
+#: The exceptions of a computation whose numbers grew past what a float holds: a blow-up, not a broken component.
+NUMERICAL_ERRORS = (OverflowError, FloatingPointError)
 
-    def __init__(self, component: str, call: str, time: float | None, message: str):
+
+class StepFailure(RuntimeError):
+    """A component failed: which one, in which call, at what time, and why; ``numerical``: it failed because its
+    numbers overflowed (:data:`NUMERICAL_ERRORS`, in the block's own code or in an FMU's), which the loop reports
+    as a divergence of the signal that grew."""
+
+    def __init__(self, component: str, call: str, time: float | None, message: str, numerical: bool = False):
         self.component, self.call, self.time, self.message = component, call, time, message
+        self.numerical = numerical
         where = "" if time is None else f" at t = {time:.6g} s"
         super().__init__(f"{component}: {call}{where}: {message}")
 

@@ -78,6 +78,24 @@ def test_non_finite_signal_is_a_divergence_with_a_name(archives):
         assert len(r.data) == 2 and np.all(np.isfinite(r.data[:, 0]))
 
 
+@pytest.mark.parametrize("amplitude", [1e306, 1e300])
+def test_a_blow_up_that_overflows_a_block_is_a_divergence_naming_the_signal(archives, amplitude):
+    """A disturbance large but finite: the plant's outputs stay finite for a step, and the wheel controller's
+    arithmetic overflows on them (Python's OverflowError, in the block or in its FMU): the run is diverged,
+    naming the plant's signal that grew, with the same status in both engines, not a failed controller."""
+    system = paper().with_overrides(stop_time=2.0, parameters_by_fmu={"MecanumPlant": {"dist_amplitude": amplitude}})
+    statuses = []
+    for engine in ("fmpy", "direct"):
+        r = run(system, engine=engine, archives=archives if engine == "fmpy" else None, progress=False)
+        assert r.status.status == "diverged", str(r.status)
+        assert r.status.quantity.startswith("plant1.") and r.status.component == "plant1"
+        assert "overflowed" in r.status.message and "OverflowError" in r.status.message
+        row = r.data[-1, 1:]
+        assert abs(r.status.value) == np.max(np.abs(row))  # the largest signal of the last row
+        statuses.append((r.status.quantity, r.status.value, r.status.time, len(r.data)))
+    assert statuses[0] == statuses[1]
+
+
 def test_the_loop_leaves_the_finiteness_of_checked_outputs_to_their_fmus(archives, tmp_path):
     """Our FMUs refuse a step whose outputs are not finite (the native layer): the loop's per-step check leaves their
     columns out, and checks all of them when one raises the alarm (the test above: such a step still ends the run

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestration.results.status import STATUSES, Interrupted, RunStatus, StepFailure
+from orchestration.results.status import NUMERICAL_ERRORS, STATUSES, Interrupted, RunStatus, StepFailure
 
-__all__ = ["Engine", "STATUSES", "Interrupted", "RunStatus", "StepFailure"]
+__all__ = ["Engine", "NUMERICAL_ERRORS", "STATUSES", "Interrupted", "RunStatus", "StepFailure"]
 
 
 class Engine:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestration.loop.engines.base import StepFailure
+from orchestration.loop.engines.base import NUMERICAL_ERRORS, StepFailure
 from orchestration.loop.engines.components import ComponentEngine, Runtime
 
 
@@ -38,6 +38,8 @@ class DirectRuntime(Runtime):
     def step(self, t: float, h: float, inputs: np.ndarray) -> np.ndarray:
         try:
             self.state, out, note = self._step(t, self.state, inputs.tolist(), h)
+        except NUMERICAL_ERRORS as exc:
+            raise StepFailure(self.name, "step", t, f"{type(exc).__name__}: {exc}", numerical=True) from None
         except Exception as exc:
             raise StepFailure(self.name, "step", t, str(exc)) from None
         if note is not None:  # the block's diagnostic (a failed QP's reason, say)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.loop.engines.base import StepFailure
+from orchestration.loop.engines.base import NUMERICAL_ERRORS, StepFailure
 from orchestration.loop.engines.components import ComponentEngine, Runtime
 from orchestration.loop.fmu import ComponentError, FMUArchive, FMUComponent
 
@@ -41,8 +41,11 @@ class FMPyRuntime(Runtime):
 
     def _failure(self, call: str, exc: Exception) -> StepFailure:
         if isinstance(exc, ComponentError):
-            return StepFailure(self.name, exc.call, exc.time, f"status {exc.status}"
-                               + (f": {exc.messages[-1]}" if exc.messages else ""))
+            last = exc.messages[-1] if exc.messages else ""
+            # (the FMU's log names the Python exception: "fmi2DoStep: OverflowError: ...")
+            numerical = any(f" {e.__name__}:" in f" {last}" or f": {e.__name__}:" in last for e in NUMERICAL_ERRORS)
+            return StepFailure(self.name, exc.call, exc.time, f"status {exc.status}" + (f": {last}" if last else ""),
+                               numerical=numerical)
         return StepFailure(self.name, call, self.c.time, str(exc))
 
     def _guard(self, call, fn, *args):
