@@ -86,7 +86,7 @@ def _run(args) -> int:
     from orchestration import interrupt
     from orchestration.loop.master import run
     from orchestration.results import outdir
-    from orchestration.results.files import RUN_FILES, write_run
+    from orchestration.results.files import write_run
     from orchestration.results.summary import summary_lines
 
     try:
@@ -121,8 +121,7 @@ def _run(args) -> int:
           f"{s.steps_done}/{s.steps_planned} steps in {result.wall_time:.2f} s, status {s.status}")
     for line in summary_lines(metrics):
         print(line)
-    files = [n + "/" if n == "figures" else n for n in RUN_FILES if n != "figures" or not args.no_figures]
-    print(f"wrote {out} ({', '.join(files)})")
+    print(f"wrote {out} ({', '.join(_written(out))})")
     for note in result.notes:  # what happened to the files on the way (also in run.json "notes")
         print(f"mwmr run: note: {note}", file=sys.stderr)
     if s.status == "interrupted":
@@ -151,6 +150,17 @@ def _run(args) -> int:
         print(f"mwmr run: {s} (partial results in {out})", file=sys.stderr)
         return 1
     return 0
+
+
+def _written(out: Path) -> list[str]:
+    """What the run wrote into ``out``, in :data:`~orchestration.results.files.RUN_FILES` order, as its run.json
+    lists it (run.json itself, and figures/ only when a figure was drawn: not with --no-figures, nor for a run
+    that stopped before its first step)."""
+    from orchestration.results.files import RUN_FILES, recorded_files
+
+    names = set(recorded_files(out / "run.json") or []) | {"run.json"}
+    drawn = any(n.startswith("figures/") for n in names)
+    return [n + "/" if n == "figures" else n for n in RUN_FILES if n in names or (n == "figures" and drawn)]
 
 
 def _replay_cause(args) -> str:

@@ -67,7 +67,7 @@ RUN_FILES = ("results.csv", "run.json", "metrics.json", "figures")
 TEMPORARY = tuple(temporary_pattern(n) for n in RUN_FILES if n != "figures")  # (figures/ goes whole)
 
 
-def _recorded_files(manifest: Path) -> list[str] | None:
+def recorded_files(manifest: Path) -> list[str] | None:
     """The files an earlier mwmr run or comparison recorded as its own in ``manifest`` (its ``files`` list), or
     None when there is no such manifest (missing, unreadable, or not one written by mwmr)."""
     try:
@@ -86,7 +86,7 @@ def foreign_files(out: Path, owned=RUN_FILES, manifest: str = "run.json") -> lis
     present = [n for n in (manifest, *owned) if (out / n).exists() or (out / n).is_symlink()]
     if not present:
         return []
-    recorded = _recorded_files(out / manifest)
+    recorded = recorded_files(out / manifest)
     if recorded is None:
         return [n + ("/" if (out / n).is_dir() else "") for n in present]
     whole = {f.rstrip("/") for f in recorded if "/" not in f.rstrip("/")}  # a file, or a folder written whole

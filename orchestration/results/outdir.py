@@ -84,13 +84,26 @@ def _take_lock(folder: Path, lock: Path) -> int:
             continue
         old = os.read(fd, 64).decode("ascii", "replace").strip()
         if old.isdigit() and int(old) != os.getpid():
-            print(f"mwmr: {folder}: took over the lock of run {old}, which no longer runs (it was killed)",
-                  file=sys.stderr)
+            print(f"mwmr: {folder}: took over the lock file of run {old}, {_why_free(int(old))}", file=sys.stderr)
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         os.fsync(fd)
         return fd
     raise FolderInUse(folder, 0)  # pragma: no cover - the lock file kept being replaced
+
+
+def _why_free(pid: int) -> str:
+    """Why the lock file naming ``pid`` was free to take (its holder's flock is gone): what can be told of it."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return "which no longer runs (it ended without removing its lock file: killed, or its machine stopped)"
+    except PermissionError:
+        pass  # (a process of another user has that number)
+    except OverflowError:
+        return "a number that is no process"
+    return (f"which held no lock on it: pid {pid} is a process that runs, but not that run (the number was taken "
+            f"again, or the folder was copied from another machine)")
 
 
 class ForeignFiles(OutputFolderError):

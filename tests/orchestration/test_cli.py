@@ -152,3 +152,20 @@ def test_fmu_folder_is_per_user_and_keyed_by_the_sources(monkeypatch, tmp_path):
     monkeypatch.setenv(build.FMU_DIR_ENV, str(tmp_path / "mine"))
     assert build.default_fmu_dir() == tmp_path / "mine"
     assert build.resolve_fmu_dir("elsewhere") == build.Path("elsewhere")
+
+
+def test_a_run_interrupted_before_its_first_step_names_only_the_files_it_wrote(tmp_path, capsys, monkeypatch):
+    """A signal pending when the loop starts: the run ends interrupted at t = 0 with its initial row; no figure is
+    drawn from one row, and the "wrote" line does not claim figures/ (it names what run.json lists)."""
+    import signal
+
+    from orchestration import cli, interrupt
+
+    monkeypatch.setattr(interrupt, "pending", lambda: signal.SIGINT)
+    out = tmp_path / "run"
+    code = cli.main(["run", "paper", "--engine", "direct", "--stop-time", "1", "--out", str(out), "--quiet"])
+    captured = capsys.readouterr()
+    assert code == interrupt.exit_code(signal.SIGINT)
+    assert f"wrote {out} (results.csv, run.json, metrics.json)" in captured.out
+    assert "figures" not in captured.out and not (out / "figures").exists()
+    assert "interrupted by SIGINT at t = 0 s" in captured.err

@@ -53,7 +53,24 @@ def test_the_lock_of_a_killed_run_is_taken_over_and_said_so(tmp_path, capsys):
     (tmp_path / outdir.LOCK_NAME).write_text(f"{dead.pid}\n")  # what a SIGKILLed run leaves (unlocked)
     with outdir.claim(tmp_path):
         assert (tmp_path / outdir.LOCK_NAME).read_text().strip() == str(os.getpid())
-    assert f"took over the lock of run {dead.pid}" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"took over the lock file of run {dead.pid}, which no longer runs" in err
+
+
+def test_a_lock_file_naming_a_live_process_that_holds_no_lock_is_said_as_it_is(tmp_path, capsys):
+    """A lock file (unlocked) whose pid is a live process that is not that run (a copied folder, a pid taken
+    again): taken over, and not called killed."""
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (tmp_path / outdir.LOCK_NAME).write_text(f"{live.pid}\n")
+        with outdir.claim(tmp_path):
+            pass
+    finally:
+        live.kill()
+        live.wait()
+    err = capsys.readouterr().err
+    assert f"run {live.pid}, which held no lock on it: pid {live.pid} is a process that runs" in err
+    assert "killed" not in err
 
 
 @pytest.mark.parametrize("kind", ["folder", "fifo"])
