@@ -92,6 +92,12 @@ def run(system: System, engine: str = "fmpy", fmu_dir: Path | str | None = None,
     arg.text("engine", engine)
     arg.path("fmu_dir", fmu_dir)
     arg.path("csv_path", csv_path)
+    if csv_path is not None:  # refused before anything runs, not a failed run after its first step
+        if not Path(csv_path).parent.is_dir():
+            raise ValueError(f"csv_path = {str(csv_path)!r} is invalid: its folder {Path(csv_path).parent} does not "
+                             f"exist")
+        if Path(csv_path).is_dir():
+            raise ValueError(f"csv_path = {str(csv_path)!r} is invalid: it is a folder")
     arg.path("workdir", workdir)
     processes = arg.whole("processes", processes)
     output_every = arg.whole("output_every", output_every)

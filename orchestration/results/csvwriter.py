@@ -29,7 +29,12 @@ def main(path: str, width: int) -> int:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     src = sys.stdin.buffer
     row_bytes = 8 * width
-    with open(path, "w", newline="") as out:
+    try:
+        out = open(path, "w", newline="")
+    except OSError as exc:  # one line: the run names the file it was to become
+        print(f"it cannot be created there: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    with out:
         out.write(src.readline().decode())
         while True:
             data = src.read(row_bytes * BATCH)

@@ -61,8 +61,12 @@ class CSVWriter:
         self.path = Path(path)
         self.tmp = temporary_name(self.path)
         self.width = len(header)
+        # in a session of its own: a Ctrl-C or SIGTERM to the terminal's process group reaches the run, which
+        # decides when the writer stops (closing its stdin), never the writer while its Python starts (two
+        # SIGINTs in a row once ended it before it could ignore them: "the writer failed")
         self.proc = subprocess.Popen([sys.executable, "-m", "orchestration.results.csvwriter", str(self.tmp),
-                                      str(self.width)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+                                      str(self.width)], stdin=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     start_new_session=True)
         # written without blocking: a writer that stops reading (stalled) must not hold the run, nor a Ctrl-C
         self.fd = self.proc.stdin.fileno()
         os.set_blocking(self.fd, False)

@@ -145,6 +145,9 @@ WRONG_ARGUMENTS = {
                                    TypeError, "csv_path"),
     "run with progress 'yes'": (lambda api: api.run(api.paper().with_overrides(**_SHORT), progress="yes"),
                                 TypeError, "progress"),
+    "run with a csv_path in no folder": (lambda api: api.run(api.paper().with_overrides(**_SHORT),
+                                                             csv_path="/proc/no-such-folder/results.csv"),
+                                         ValueError, "csv_path"),
     "formation(0)": (lambda api: api.formation(0), ValueError, "n_followers"),
     "formation(-1)": (lambda api: api.formation(-1), ValueError, "n_followers"),
     "formation(2.5)": (lambda api: api.formation(2.5), TypeError, "n_followers"),
@@ -170,3 +173,14 @@ def test_wrong_arguments_are_refused_naming_them(case, tmp_path, monkeypatch):
         call(api)
     assert type(info.value) is error and str(info.value).startswith(named), str(info.value)
     assert not any(tmp_path.iterdir())  # nothing ran, nothing was written
+
+
+def test_a_results_file_that_cannot_be_created_fails_the_run_in_one_line():
+    """A csv_path whose folder exists but where no file can be made (/proc): the run fails at once with one line
+    naming the file, no traceback of the writer process."""
+    from orchestration import api
+
+    r = api.run(api.paper().with_overrides(**_SHORT), engine="direct", csv_path="/proc/self/results.csv",
+                progress=False)
+    assert r.status.status == "failed" and "/proc/self/results.csv" in r.status.message
+    assert "Traceback" not in r.status.message and "\n" not in r.status.message

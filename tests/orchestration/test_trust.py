@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 import zipfile
 from pathlib import Path
@@ -374,3 +375,31 @@ def test_ctrl_c_while_the_csv_writer_is_stalled_stops_the_run_at_once(tmp_path, 
     assert r.status.status == "interrupted", r.status
     rows = (out / "results.csv").read_text().splitlines()
     assert len(rows) == 2 + r.status.steps_done
+
+
+SIGINTS_AT_WRITER_START = textwrap.dedent("""
+    import os, signal, sys, time
+    import numpy as np
+    from orchestration.results.record import CSVWriter
+
+    got = []
+    signal.signal(signal.SIGINT, lambda *a: got.append(1))  # the run's flag-only handler (reset in the child)
+    writer = CSVWriter(sys.argv[1], ["time", "x"])
+    for _ in range(2):  # two Ctrl-Cs to the terminal's process group while the writer's Python starts
+        os.killpg(os.getpgrp(), signal.SIGINT)
+        time.sleep(0.005)
+    writer.write(np.array([[0.0, 1.0], [0.5, 2.0]]))
+    writer.close()
+    print(len(got), open(sys.argv[1]).read().replace(chr(10), "|"))
+""")
+
+
+@pytest.mark.parametrize("trial", range(3))
+def test_ctrl_c_to_the_process_group_while_the_writer_starts_does_not_end_it(tmp_path, trial):
+    """The CSV writer process runs in a session of its own: two SIGINTs to the run's process group as it starts
+    (before its Python could ignore them) reach the run, not the writer, and the file is whole."""
+    path = tmp_path / "results.csv"
+    proc = subprocess.run([sys.executable, "-c", SIGINTS_AT_WRITER_START, str(path)], capture_output=True,
+                          text=True, timeout=60, start_new_session=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split() == ["2", "time,x|0.0,1.0|0.5,2.0|"]
