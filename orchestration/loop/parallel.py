@@ -92,7 +92,7 @@ def split(system: System, processes: int) -> list[System]:
         chosen = set(members.tolist())
         names = {nm for nm, o in owner.items() if o == -1 or o in chosen}
         parts.append(dataclasses.replace(
-            system, name=f"{system.name}[{g + 1}/{n}]",
+            system, name=f"{system.name}[{g + 1} of {n}]",
             components=[c for c in system.components if c.name in names],
             connections=[c for c in system.connections if c.dst in names],
             order=[x for x in system.order if x in names] if system.order else None))
@@ -386,8 +386,12 @@ def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunRes
         i, why = errors[0]
         status = RunStatus("failed", f"the run's worker process {i + 1} failed: {why}", steps_planned=system.n_steps)
         return RunResult(system, engine, [], np.empty((0, 1)), status, time.perf_counter() - start, parameters)
-    lost_notes = [f"the columns and metrics of {part_names(parts[i])} are missing: {why}" for i, why in errors]
-    # without the workers that failed to report (their columns are missing, said in notes)
+    # without the workers that failed to report (their columns are missing, said in notes); the workers are named
+    # by their own numbers (1 = the first part) whichever reported
+    numbers = [i + 1 for i in keep]
+    present = {c.split(".", 1)[0] for i in keep for c in payloads[i]["columns"]}
+    lost_notes = [f"the columns and metrics of {', '.join(c.name for c in parts[i].components if c.name not in present)}"
+                  f" are missing (worker {i + 1}: {why})" for i, why in errors]
     payloads, part_csv = [payloads[i] for i in keep], [part_csv[i] for i in keep]
     # the columns in the one-process order: components in step order, each one's columns from the worker that ran
     # it (the leader's from the first)
@@ -406,7 +410,7 @@ def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunRes
     data[:, 0] = payloads[0]["data"][:rows, 0]
     for k, (w, j) in enumerate(picks):
         data[:, 1 + k] = payloads[w]["data"][:rows, 1 + j]
-    status, notes = _status(system, payloads)
+    status, notes = _status(system, payloads, numbers)
     if errors:
         i, why = errors[0]
         status = dataclasses.replace(status, status="failed", message=f"the run's worker process {i + 1} failed: {why}",
@@ -415,7 +419,7 @@ def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunRes
     result = RunResult(run_system, engine, columns, data, status, time.perf_counter() - start, parameters)
     result.loop_time = max(p["loop_time"] for p in payloads)  # (the workers' loops run at the same time)
     result.metrics = _metrics(payloads)
-    result.notes = notes + [f"worker {w + 1}: {n}" for w, p in enumerate(payloads) for n in p["notes"]]
+    result.notes = notes + [f"worker {numbers[w]}: {n}" for w, p in enumerate(payloads) for n in p["notes"]]
     first = sorted((x for p in payloads for x in p["warnings"]["first"]), key=lambda x: x["time"])
     result.warnings = {"count": sum(p["warnings"]["count"] for p in payloads), "first": first[:len(first) and 10]}
     if csv_path is not None and all(p["csv"] for p in payloads):
@@ -424,9 +428,9 @@ def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunRes
     return result
 
 
-def _status(system, payloads) -> tuple[RunStatus, list[str]]:
+def _status(system, payloads, numbers: list[int]) -> tuple[RunStatus, list[str]]:
     """The run's status: the first (in time, then worker order) failure or divergence, else an interruption, else
-    ok; the rows kept are those every worker has."""
+    ok; the rows kept are those every worker has (``numbers``: each payload's worker, as notes name it)."""
     statuses = [p["status"] for p in payloads]
     done = min(s.steps_done for s in statuses)
     bad = [s for s in statuses if s.status in ("failed", "diverged")]
@@ -435,7 +439,7 @@ def _status(system, payloads) -> tuple[RunStatus, list[str]]:
         s = min(bad, key=lambda s: (s.time if s.time is not None else -1.0))
     else:
         s = next((x for x in statuses if x.status == "interrupted"), statuses[0])
-    ahead = [w + 1 for w, x in enumerate(statuses) if x.steps_done > done]
+    ahead = [numbers[w] for w, x in enumerate(statuses) if x.steps_done > done]
     if ahead:  # (a worker that was past the step where the run ended when it was stopped)
         notes.append(f"the run was split over {len(payloads)} processes and ended at step {done}; worker(s) "
                      f"{', '.join(map(str, ahead))} had gone further: their rows are cut there, but their followers' "

@@ -199,7 +199,11 @@ def test_a_worker_that_dies_fails_the_run_and_says_which(tmp_path, fmu_paths):
     status = json.loads((out / "run.json").read_text())["status"]
     assert status["status"] == "failed" and "worker process 2" in status["message"] and "-9" in status["message"]
     run_json = json.loads((out / "run.json").read_text())
-    assert any("mpc3" in n and "missing" in n for n in run_json["notes"])  # the dead worker's followers, said
+    missing = [n for n in run_json["notes"] if "missing" in n]
+    assert len(missing) == 1 and "mpc3" in missing[0] and "worker 2" in missing[0]  # the dead worker's followers,
+    assert "leader" not in missing[0]  # and only theirs: the leader's columns come from worker 1
+    assert not any(n.startswith("worker 2:") for n in run_json["notes"])  # the survivor is worker 1
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "results.csv", "run.json"]  # no part file
     rows = _rows_without_wall_clock(out / "results.csv")  # the others' rows, readable
     assert len(rows) > 2 and "leader.x" in rows[0] and not any(c.startswith("mpc3.") for c in rows[0])
 
