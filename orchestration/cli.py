@@ -261,7 +261,9 @@ def _plot(args) -> int:
 
     out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
     try:
-        result = load_run(args.run_dir)
+        result = load_run(args.run_dir, max_values=PLOT_MAX_VALUES)
+        for note in result.notes:  # (a long run: the figures draw every k-th row)
+            print(f"mwmr plot: note: {note}")
         _check_folder_to_write(out, "--out" if args.out else "the figures folder")
         paths = write_run_figures(result, out)
         if args.animate:
@@ -282,6 +284,11 @@ def _plot(args) -> int:
         record_files(Path(args.run_dir), [f"figures/{p.name}" for p in paths])
     print(f"wrote {out} ({', '.join(p.name for p in paths)})")
     return 0
+
+
+#: The most values (rows x columns) ``mwmr plot`` reads of a run: 64 MB of floats, whatever its length; a longer
+#: run's figures draw every k-th row (a figure shows no more points than its pixels; every row is still in the file).
+PLOT_MAX_VALUES = 8_000_000
 
 
 #: The errors of a full disk or a failing device: the command's failure (exit 1), not the user's input (2).

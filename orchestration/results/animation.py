@@ -3,7 +3,8 @@
 Each robot is drawn as its footprint, the rectangle through its wheel centres (+-L, +-l of Table 1, from its own
 parameters), with its four wheels (2R long) and its heading (Eq. (4)'s theta); the leader's path so far and each
 follower's desired place, the leader's pose with the MPC's offset (lx_d, ly_d) of Eq. (23) added in the leader's
-frame (the inverse of Eq. (14)), are drawn with them.  The run is decimated to at most :data:`MAX_FRAMES` frames
+frame (the inverse of Eq. (14)), are drawn with them; a robot whose pose is NaN or infinite in a frame (a run that
+diverged) is left out of it and named as lost.  The run is decimated to at most :data:`MAX_FRAMES` frames
 at :data:`FPS` frames per second (about 20 s of GIF for any run length).  matplotlib's animation writes it with
 its Pillow writer (no ffmpeg), drawing the still parts once and the moving ones at each frame; each frame is
 reduced to a palette as it is grabbed, so the memory is a fraction of the RGBA frames', and the file is renamed
@@ -113,6 +114,9 @@ def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = F
                for f in chains}
     reach = max(math.hypot(g.L, g.l) + g.R for g in geometry.values())
     xy = np.vstack([p[:, :2] for p in pose.values()])
+    xy = xy[np.all(np.isfinite(xy), axis=1)]  # (a robot whose pose is not finite is drawn as lost: below)
+    if not len(xy):
+        raise ValueError(f"{result.system.name}: no frame holds a finite pose of any robot: nothing to animate")
     lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
     centre, half = (lo + hi) / 2, max(hi - lo) / 2
 
@@ -150,9 +154,20 @@ def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = F
 
     def draw(k: int):
         lp = pose[leader]
-        path_line.set_data(lp[: k + 1, 0], lp[: k + 1, 1])
+        path_line.set_data(lp[: k + 1, 0], lp[: k + 1, 1])  # (matplotlib breaks a line at a NaN)
+        lost = []
         for inst, (trail, body, outline, wheels, heading, target) in artists.items():
             x, y, th = pose[inst][k]
+            finite = math.isfinite(x) and math.isfinite(y) and math.isfinite(th)
+            for a in (body, outline, *wheels, heading):
+                a.set_visible(finite)
+            if trail is not None:
+                trail.set_data(pose[inst][: k + 1, 0], pose[inst][: k + 1, 1])
+            if target is not None:
+                target.set_visible(finite and bool(np.all(np.isfinite(lp[k]))))
+            if not finite:  # a robot whose pose is NaN or infinite here: shown as lost, not drawn
+                lost.append(inst)
+                continue
             g = geometry[inst]
             poly, wheel_polys = footprint(x, y, th, g.L, g.l, g.R)
             body.set_xy(poly)
@@ -160,13 +175,11 @@ def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = F
             for w, p in zip(wheels, wheel_polys):
                 w.set_xy(p)
             heading.set_data([x, x + g.L * math.cos(th)], [y, y + g.L * math.sin(th)])
-            if trail is not None:
-                trail.set_data(pose[inst][: k + 1, 0], pose[inst][: k + 1, 1])
-            if target is not None:
+            if target is not None and target.get_visible():
                 xl, yl, thl = lp[k]
                 desired = np.array([xl, yl]) + _rotation(thl) @ offsets[inst]
                 target.set_data([desired[0]], [desired[1]])
-        label.set_text(f"t = {t[k]:.2f} s")
+        label.set_text(f"t = {t[k]:.2f} s" + (f"; lost (pose not finite): {', '.join(lost)}" if lost else ""))
         return moving
 
     path = Path(path)

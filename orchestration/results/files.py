@@ -125,10 +125,12 @@ class RunFilesError(ValueError):
     """A results folder that cannot be read (the message names the file and the problem)."""
 
 
-def load_run(out_dir: Path | str):
+def load_run(out_dir: Path | str, max_values: int | None = None):
     """The run recorded in ``out_dir`` (``results.csv`` and ``run.json``) as a RunResult, for figures and
     metrics after the fact.  The system is rebuilt from ``run.json`` as recorded (not validated again, so a
-    folder written by an older version still reads)."""
+    folder written by an older version still reads).  ``max_values``: keep at most about so many values (rows x
+    columns), every k-th row and the last (:func:`read_results`): for figures of a run of any length; metrics need
+    every row."""
 
     from orchestration.inputs import InputFileError, read_json
 
@@ -146,15 +148,45 @@ def load_run(out_dir: Path | str):
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise RunFilesError(f"{out / 'run.json'}: not the run.json of an mwmr run (its system cannot be read: "
                             f"{type(exc).__name__}: {exc})") from None
-    header, data = read_results(out / "results.csv")
-    return RunResult(system, info.get("engine", "?"), header[1:], data, RunStatus.from_dict(info.get("status", {})),
-                     info.get("wall_time_s", math.nan), info.get("parameters", {}))
+    stride, rows = 1, 0
+    if max_values is not None:
+        try:
+            with open(out / "results.csv", newline="") as fh:
+                width = max(len(fh.readline().split(",")), 1)
+            rows = count_rows(out / "results.csv")
+            stride = max(1, math.ceil(rows / max(max_values // width - 1, 1)))
+        except (OSError, UnicodeDecodeError):
+            pass  # (read_results says what is wrong with the file)
+    header, data = read_results(out / "results.csv", stride)
+    result = RunResult(system, info.get("engine", "?"), header[1:], data, RunStatus.from_dict(info.get("status", {})),
+                       info.get("wall_time_s", math.nan), info.get("parameters", {}))
+    if stride > 1:
+        result.notes.append(f"{out / 'results.csv'} holds {rows:,} rows: {len(data):,} of them are read (one "
+                            f"row in {stride} from the first, and the last)")
+    return result
 
 
-def read_results(path: Path) -> tuple[list[str], np.ndarray]:
+def count_rows(path: Path) -> int:
+    """The rows of a results file below its header (its lines, a last one without a newline too), read in blocks
+    of :data:`COUNT_BLOCK` bytes: memory that does not grow with the file."""
+    lines, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while block := fh.read(COUNT_BLOCK):
+            lines += block.count(b"\n")
+            last = block[-1:]
+    return max(lines + (last != b"\n") - 1, 0)
+
+
+#: Bytes read at a time when counting the rows of a results file.
+COUNT_BLOCK = 1 << 20
+
+
+def read_results(path: Path, stride: int = 1) -> tuple[list[str], np.ndarray]:
     """The header and the rows of a ``results.csv``; RunFilesError naming the file and what is wrong: it cannot be
     read, it is empty, its first column is not ``time``, it has no rows, a value is not a number, a row has another
-    number of columns, or its time does not increase from row to row."""
+    number of columns, or its time does not increase from row to row.  ``stride``: keep every so many rows from the
+    first, and the last one (what figures draw of a long run: the memory is that of the rows kept, whatever the
+    file's length)."""
     try:
         with open(path, newline="") as fh:
             first = fh.readline()
@@ -165,7 +197,7 @@ def read_results(path: Path) -> tuple[list[str], np.ndarray]:
                 raise RunFilesError(f"{path}: its first column is {header[0]!r}, not time: not an mwmr results file")
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numpy warns of a file without rows: said below, in one line)
-                data = np.loadtxt(fh, delimiter=",", ndmin=2)
+                data = np.loadtxt(fh if stride == 1 else _every(fh, stride), delimiter=",", ndmin=2)
     except RunFilesError:
         raise
     except IsADirectoryError:
@@ -189,6 +221,19 @@ def read_results(path: Path) -> tuple[list[str], np.ndarray]:
         raise RunFilesError(f"{path}: time does not increase at line {i + 3} (t = {float(data[i + 1, 0])!r} after "
                             f"{float(data[i, 0])!r})")
     return header, data
+
+
+def _every(lines, stride: int):
+    """Every ``stride``-th of ``lines`` from the first, and the last one."""
+    last = None
+    for i, line in enumerate(lines):
+        if i % stride == 0:
+            yield line
+            last = None
+        elif line.strip():
+            last = line
+    if last is not None:
+        yield last
 
 
 def write_run(result, out_dir: Path | str, extra: dict | None = None, figures: bool = True) -> dict:

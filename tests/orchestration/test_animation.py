@@ -84,3 +84,95 @@ def test_a_run_without_a_formation_is_a_clear_error(tmp_path):
     proc = subprocess.run([*cmd, "plot", str(out), "--animate"], capture_output=True, text=True)
     assert proc.returncode == 2 and "no leader and follower to animate" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def _paper_folder(tmp_path, stop_time):
+    from orchestration.results.files import write_run
+
+    out = tmp_path / "run"
+    write_run(mwmr.run(mwmr.scenario("paper").with_overrides(stop_time=stop_time), engine="direct", progress=False),
+              out, figures=False)
+    return out
+
+
+def _set_pose(out, rows, value):
+    """results.csv with plant1's x set to ``value`` in ``rows``."""
+    lines = (out / "results.csv").read_text().splitlines()
+    col = lines[0].split(",").index("plant1.x")
+    for r in rows:
+        fields = lines[1 + r].split(",")
+        fields[col] = value
+        lines[1 + r] = ",".join(fields)
+    (out / "results.csv").write_text("\n".join(lines) + "\n")
+
+
+def test_animate_draws_through_a_robot_whose_pose_is_not_finite(tmp_path, capsys):
+    """A run whose follower's pose is NaN in some rows and infinite in one (a divergence): the GIF is made, every
+    frame, the robot left out of those frames (the static plots cope too); with no finite pose at all the command
+    says so in one line."""
+    from orchestration import cli
+
+    out = _paper_folder(tmp_path, 1.0)
+    _set_pose(out, range(40, 60), "nan")
+    _set_pose(out, [70], "inf")
+    assert cli.main(["plot", str(out), "--animate"]) == 0, capsys.readouterr().err
+    frames, size, _ = _gif(out / "figures" / A.GIF_NAME)
+    assert frames == 101 and size == (600, 600)
+    lines = (out / "results.csv").read_text().splitlines()
+    col = [i for i, c in enumerate(lines[0].split(",")) if c in ("plant1.x", "leader.x")]
+    for r in range(1, len(lines)):  # no robot anywhere: nothing to animate
+        fields = lines[r].split(",")
+        for i in col:
+            fields[i] = "nan"
+        lines[r] = ",".join(fields)
+    (out / "results.csv").write_text("\n".join(lines) + "\n")
+    capsys.readouterr()
+    assert cli.main(["plot", str(out), "--animate"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no frame holds a finite pose" in err[0]
+
+
+def test_plot_reads_a_long_run_as_every_kth_row_and_the_last(tmp_path, capsys, monkeypatch):
+    """More values than ``mwmr plot`` reads (PLOT_MAX_VALUES, lowered here): it reads every k-th row from the first
+    and the last one, says so, and draws its figures and the GIF from them."""
+    from orchestration import cli
+    from orchestration.results.files import load_run
+
+    out = _paper_folder(tmp_path, 20.0)
+    full = load_run(out)
+    width = 1 + len(full.columns)
+    monkeypatch.setattr(cli, "PLOT_MAX_VALUES", 200 * width)
+    assert cli.main(["plot", str(out), "--animate"]) == 0
+    printed = capsys.readouterr().out
+    stride = math.ceil(2001 / (200 - 1))  # (room for the last row)
+    kept = len(range(0, 2001, stride)) + (2000 % stride != 0)
+    assert kept <= 200
+    assert f"holds 2,001 rows: {kept} of them are read (one row in {stride} from the first, and the last)" in printed
+    part = load_run(out, max_values=200 * width)
+    assert len(part.time) == kept and np.array_equal(part.data[0], full.data[0])
+    assert np.array_equal(part.data[-1], full.data[-1]) and np.array_equal(part.data[1], full.data[stride])
+    assert _gif(out / "figures" / A.GIF_NAME)[0] == kept
+
+
+def test_reading_every_kth_row_allocates_what_it_keeps(tmp_path):
+    """The memory of a strided read is that of the rows kept, not of the file (numpy's allocations as tracemalloc
+    sees them: the strided read of 1 % of a file allocates less than a tenth of the full read)."""
+    import tracemalloc
+
+    from orchestration.results.files import count_rows, read_results
+
+    path = tmp_path / "results.csv"
+    rows, width = 50_000, 10
+    data = np.column_stack([np.arange(rows) * 0.01, np.random.default_rng(0).normal(size=(rows, width))])
+    with open(path, "w") as fh:
+        fh.write(",".join(["time", *(f"c{i}" for i in range(width))]) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.17g")
+    assert count_rows(path) == rows
+    peaks = []
+    for stride in (1, 100):
+        tracemalloc.start()
+        _, got = read_results(path, stride)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        assert np.array_equal(got[:-1], data[::stride][: len(got) - 1]) and np.array_equal(got[-1], data[-1])
+    assert peaks[1] < peaks[0] / 10, peaks
