@@ -28,7 +28,8 @@ def summary_lines(metrics: dict) -> list[str]:
     for i, f in enumerate(metrics.get("followers", []), 1):
         na = f.get("not_available", {})
         comps = f["components"]
-        lines.append(f"follower {i} ({comps['mpc']}, {comps['ctrl']}, {comps['plant']}; {f['controller']})")
+        parts = ", ".join(comps[k] or f"no {k.upper() if k == 'mpc' else k}" for k in ("mpc", "ctrl", "plant"))
+        lines.append(f"follower {i} ({parts}; {f['controller']})")
         lines.append(f"  {'metric':<17}{'unit':<11}" + "".join(f"{'wheel ' + str(w):>11}" for w in WHEELS))
         rows = [(k, f["table3"][k], None) for k in f["table3"]]
         rows += [(k, f["table2"][k], na.get(f"table2.{k}")) for k in f["table2"]]

@@ -24,14 +24,18 @@ CONSTRAINT3 = NULL_DIRECTION
 
 
 def followers(system) -> list[dict[str, str]]:
-    """Each follower's components, found from the connections: ctrl.tau -> plant, mpc.w_d -> ctrl,
-    leader.x -> mpc.x_l (None where a connection is missing)."""
+    """Each follower's components, found from the connections: ctrl.tau -> plant (a MecanumPlant), mpc.w_d -> ctrl
+    (a FormationMPC), leader.x -> mpc.x_l (None where a connection is missing or comes from another kind of
+    component: a wheel controller whose w_d a plant feeds has no MPC)."""
+    kind = {c.name: c.fmu for c in system.components}
     out = []
     for c in system.components:
         if c.fmu != "WheelController":
             continue
-        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == C.TAU[0]), None)
-        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == C.W_D[0]), None)
+        plant = next((k.dst for k in system.connections if k.src == c.name and k.src_var == C.TAU[0]
+                      and kind.get(k.dst) == "MecanumPlant"), None)
+        mpc = next((k.src for k in system.connections if k.dst == c.name and k.dst_var == C.W_D[0]
+                    and kind.get(k.src) == "FormationMPC"), None)
         leader = next((k.src for k in system.connections if k.dst == mpc and k.dst_var == MPC.LEADER_POSE[0]), None)
         out.append({"ctrl": c.name, "plant": plant, "mpc": mpc, "leader": leader,
                     "controller": c.params()["controller"].controller})

@@ -357,3 +357,23 @@ def test_the_one_plant_system_of_the_corpus_runs(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, err = _cli(["run", _system_file(tmp_path, []), "--engine", "direct", "--quiet", "--no-figures"], capsys)
     assert code == 0, err
+
+
+def test_a_wheel_controller_fed_by_its_plant_runs_and_is_reported(tmp_path, capsys, monkeypatch):
+    """A system the chain finder once misread: a wheel controller whose w_d comes from its plant (no MPC) was taken
+    for a follower with the plant as its MPC, and the run failed at once ("KeyError: 'plant1.w_d1'"). Now it runs,
+    and the summary says the follower has no MPC; its speed errors are 0 (w_d is w)."""
+    monkeypatch.chdir(tmp_path)
+    wheels = range(1, 5)
+    connections = ([f"ctrl1.tau{w} -> plant1.tau{w}" for w in wheels] + [f"plant1.w{w} -> ctrl1.w{w}" for w in wheels]
+                   + [f"plant1.w{w} -> ctrl1.w_d{w}" for w in wheels])
+    inputs = ", ".join(f"w_d_dot{w} = 0.0" for w in wheels)
+    path = tmp_path / "no-mpc.toml"
+    path.write_text(f"connections = {json.dumps(connections)}\n\n[system]\nstop_time = 0.2\n\n[[components]]\n"
+                    f"name = \"plant1\"\nfmu = \"MecanumPlant\"\n\n[[components]]\nname = \"ctrl1\"\n"
+                    f"fmu = \"WheelController\"\ninputs = {{ {inputs} }}\n")
+    code = main(["run", str(path), "--engine", "direct", "--quiet", "--no-figures"])
+    out = capsys.readouterr().out
+    assert code == 0 and "follower 1 (no MPC, ctrl1, plant1; eso-asmc)" in out
+    metrics = json.loads((tmp_path / "out" / "no-mpc" / "metrics.json").read_text())
+    assert metrics["followers"][0]["table3"]["IAVE"] == [0.0, 0.0, 0.0, 0.0]
