@@ -286,9 +286,9 @@ def _plot(args) -> int:
     return 0
 
 
-#: The most values (rows x columns) ``mwmr plot`` reads of a run: 64 MB of floats, whatever its length; a longer
+#: The most values (rows x columns) ``mwmr plot`` reads of a run: 32 MB of floats, whatever its length; a longer
 #: run's figures draw every k-th row (a figure shows no more points than its pixels; every row is still in the file).
-PLOT_MAX_VALUES = 8_000_000
+PLOT_MAX_VALUES = 4_000_000
 
 
 #: The errors of a full disk or a failing device: the command's failure (exit 1), not the user's input (2).

@@ -136,8 +136,10 @@ def test_memory_does_not_grow_with_the_run_length(tmp_path, fmu_paths):
 
 
 def test_ctrl_c_to_the_whole_process_group_keeps_every_recorded_row(tmp_path, fmu_paths):
-    """A terminal's Ctrl-C reaches every process of the group, the results.csv writer included: it finishes the
-    rows the run recorded (it stops when the run closes its input)."""
+    """A terminal's Ctrl-C reaches every process of the group (the results.csv writer runs in a session of its
+    own, and ignores SIGINT besides): the run ends interrupted, and results.csv holds every row it recorded (the
+    writer stops when the run closes its input). Once flaky (2 in 100: OSQP's own SIGINT handler took the signal);
+    run 200 times in a row for issue 34."""
     out = tmp_path / "out"
     proc = subprocess.Popen([*MWMR, "run", "paper", "--stop-time", "3600", "--out", str(out), "--fmu-dir",
                              _fmu_dir(fmu_paths), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
