@@ -9,6 +9,7 @@ thousand levels deep ends in a RecursionError), or its top level is not a table 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import tomllib
 from pathlib import Path
@@ -19,9 +20,12 @@ class InputFileError(ValueError):
     """A file that cannot be read as what it should be; the message names the file and the cause."""
 
 
-def _text(path: Path, what: str) -> str:
+@contextlib.contextmanager
+def reading(path: Path, what: str):
+    """Turn the errors of opening and decoding ``path`` inside the block into :class:`InputFileError` naming it
+    (what the block raises otherwise passes through)."""
     try:
-        return path.read_text(encoding="utf-8-sig")  # a UTF-8 BOM (some editors write one) is no error
+        yield
     except IsADirectoryError:
         raise InputFileError(f"{path}: {what} is a folder, not a file") from None
     except FileNotFoundError:
@@ -31,6 +35,11 @@ def _text(path: Path, what: str) -> str:
     except UnicodeDecodeError as exc:
         raise InputFileError(f"{path}: not a text file (a {what} is UTF-8 text; byte {exc.start}: {exc.reason})") \
             from None
+
+
+def _text(path: Path, what: str) -> str:
+    with reading(path, what):
+        return path.read_text(encoding="utf-8-sig")  # a UTF-8 BOM (some editors write one) is no error
 
 
 def _parsed(parse, text: str, path: Path, what: str, kind: str) -> Any:

@@ -17,8 +17,9 @@
 
 static pthread_mutex_t lock_ = PTHREAD_MUTEX_INITIALIZER;
 
-void *mwmr_lib_open_global(const char *path, char *err, size_t errlen) {
-    void *lib = dlopen(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
+/* dlopen with flags; on failure dlerror's text into err. */
+static void *open_with(const char *path, int flags, char *err, size_t errlen) {
+    void *lib = dlopen(path, flags);
     if (!lib && err && errlen) {
         const char *why = dlerror();
         snprintf(err, errlen, "%s", why ? why : "dlopen failed");
@@ -26,15 +27,14 @@ void *mwmr_lib_open_global(const char *path, char *err, size_t errlen) {
     return lib;
 }
 
+void *mwmr_lib_open_global(const char *path, char *err, size_t errlen) {
+    return open_with(path, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE, err, errlen);
+}
+
 void *mwmr_lib_open_loaded(const char *soname) { return dlopen(soname, RTLD_NOW | RTLD_NOLOAD); }
 
 void *mwmr_lib_open_pinned(const char *path, char *err, size_t errlen) {
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
-    if (!lib && err && errlen) {
-        const char *why = dlerror();
-        snprintf(err, errlen, "%s", why ? why : "dlopen failed");
-    }
-    return lib;
+    return open_with(path, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE, err, errlen);
 }
 
 mwmr_fn mwmr_lib_symbol(void *lib, const char *name) {

@@ -187,8 +187,10 @@ def read_results(path: Path, stride: int = 1) -> tuple[list[str], np.ndarray]:
     number of columns, or its time does not increase from row to row.  ``stride``: keep every so many rows from the
     first, and the last one (what figures draw of a long run: the memory is that of the rows kept, whatever the
     file's length)."""
+    from orchestration.inputs import InputFileError, reading
+
     try:
-        with open(path, newline="") as fh:
+        with reading(path, "results file"), open(path, newline="") as fh:
             first = fh.readline()
             if not first:
                 raise RunFilesError(f"{path}: empty (not even a header)")
@@ -198,16 +200,8 @@ def read_results(path: Path, stride: int = 1) -> tuple[list[str], np.ndarray]:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # (numpy warns of a file without rows: said below, in one line)
                 data = np.loadtxt(fh if stride == 1 else _every(fh, stride), delimiter=",", ndmin=2)
-    except RunFilesError:
-        raise
-    except IsADirectoryError:
-        raise RunFilesError(f"{path}: a folder, not the results file") from None
-    except FileNotFoundError:
-        raise RunFilesError(f"{path}: missing (the run folder holds no results)") from None
-    except OSError as exc:
-        raise RunFilesError(f"{path}: cannot be read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise RunFilesError(f"{path}: not text (byte {exc.start}: {exc.reason})") from None
+    except (RunFilesError, InputFileError) as exc:
+        raise RunFilesError(str(exc)) from None
     except ValueError as exc:  # numpy names the row (0: the first after the header) and the column
         raise RunFilesError(f"{path}: {exc}") from None
     if data.size == 0:

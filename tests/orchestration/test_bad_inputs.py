@@ -283,7 +283,7 @@ PLOT_CASES = {
     "a value that is not a number": (_garbage_value, (), "'zz'"),
     "a short row": (_rows(lambda rows: [*rows[:-1], rows[-1].rsplit(",", 3)[0]]), (), "results.csv"),
     "results.csv a folder": (_replace_by_folder("results.csv"), (), "a folder"),
-    "results.csv missing": (lambda f: (f / "results.csv").unlink(), (), "missing"),
+    "results.csv missing": (lambda f: (f / "results.csv").unlink(), (), "no such results file"),
     "run.json a list": (lambda f: (f / "run.json").write_text("[]"), (), "run.json"),
     "run.json without system": (lambda f: _edit_json(f / "run.json", system={"name": "x"}), (), "run.json"),
     "run.json deep": (lambda f: (f / "run.json").write_text("{\"a\": " + "[" * DEEP + "]" * DEEP + "}"), (),
