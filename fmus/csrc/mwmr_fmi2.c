@@ -6,7 +6,8 @@
  * - the component: NULL, never instantiated, or already freed (a registry of live instances);
  * - the state machine of section 4.2.4 (the table of allowed calls per state), named in the message;
  * - value references (mwmr_fmi2_values.c): unknown, of another type, not settable in this state, each named with
- *   its variable; the valid values of the call are still read or written;
+ *   its variable; the valid values of the call are still read or written (two leniencies, each commented there:
+ *   inputs and parameters readable in initialisation mode, inputs settable in the instantiated state);
  * - arguments: NULL arrays, non-finite inputs, strings that are not UTF-8, a non-finite or non-positive step, a
  *   communication point that does not continue the last one (MWMR_TIME_TOLERANCE), unknown log categories;
  * - outputs: a non-finite output after a step or initialisation is an fmi2Error naming it;

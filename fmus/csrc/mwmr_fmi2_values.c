@@ -63,7 +63,10 @@ static int gettable(instance *c, const mwmr_var *v) {
            v->causality == MWMR_PARAMETER;
 }
 
-/* Whether v may be set in the current state (4.2.4, conditions 1, 3 and 6). */
+/* Whether v may be set in the current state (4.2.4, conditions 1, 3 and 6). One deliberate leniency: inputs are
+ * settable in the instantiated state too, as their start values (4.2.4 read literally allows only initial = exact
+ * or approx there, and inputs carry no initial attribute; the FMU Compliance Checker and fmusim set inputs there,
+ * FMI 3.0 allows it, fmi-standard issue 1629 calls the exclusion accidental). Each such call says so on logAll. */
 static int settable(instance *c, const mwmr_var *v, const char **why) {
     if (v->variability == MWMR_CONSTANT || v->causality == MWMR_OUTPUT || v->causality == MWMR_CALCULATED_PARAMETER ||
         v->causality == MWMR_INDEPENDENT) {
@@ -72,8 +75,8 @@ static int settable(instance *c, const mwmr_var *v, const char **why) {
     }
     switch (c->state) {
         case S_INSTANTIATED:
-            *why = "only variables with initial = exact or approx are settable before initialisation mode";
-            return v->initial == MWMR_EXACT || v->initial == MWMR_APPROX;
+            *why = "only inputs and variables with initial = exact or approx are settable before initialisation mode";
+            return v->initial == MWMR_EXACT || v->initial == MWMR_APPROX || v->causality == MWMR_INPUT;
         case S_INIT_MODE:
             *why = "only inputs and variables with initial = exact are settable in initialisation mode";
             return v->initial == MWMR_EXACT || v->causality == MWMR_INPUT;
@@ -212,6 +215,8 @@ static fmi2Status set_values(instance *c, const char *fn, enum mwmr_type t, cons
                              const void *value) {
     int nbad = 0;
     size_t npy = 0;
+    const mwmr_var *early = NULL; /* the first input set in the instantiated state (the leniency of settable) */
+    int n_early = 0;
     fmi2ValueReference *sub = nvr ? malloc(nvr * sizeof *sub) : NULL;
     char *vals = nvr ? malloc(nvr * type_size(t)) : NULL;
     if (nvr && (!sub || !vals)) {
@@ -241,6 +246,7 @@ static fmi2Status set_values(instance *c, const char *fn, enum mwmr_type t, cons
             }
             continue;
         }
+        if (v->causality == MWMR_INPUT && c->state == S_INSTANTIATED && !n_early++) early = v;
         if (t == MWMR_REAL && v->causality == MWMR_INPUT) {
             c->reals[MWMR_MODEL.vr_index[vr[i]]] = ((const fmi2Real *)value)[i];
             c->inputs_dirty = 1;
@@ -250,6 +256,10 @@ static fmi2Status set_values(instance *c, const char *fn, enum mwmr_type t, cons
         memcpy(vals + npy++ * type_size(t), (const char *)value + i * type_size(t), type_size(t));
     }
     summarise(c, fn, nbad);
+    if (early)
+        mwmr_fmi2_log(c, fmi2OK, "%s: input %s%s set in the instantiated state: taken as start value (a leniency: "
+                                 "FMI 2.0.4 section 4.2.4 allows setting inputs from initialisation mode on)", fn,
+                      early->name, n_early > 1 ? " and the other inputs of the call" : "");
     fmi2Status s = fmi2OK;
     if (npy)
         s = mwmr_fmi2_status((&MWMR_PYTHON_SLAVE)->set_values(c->slave, mwmr_fmi2_phase(c->state, c->outputs_valid), t, sub, npy,

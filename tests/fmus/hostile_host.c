@@ -119,7 +119,8 @@ static const call_row ROWS[] = {
     {"fmi2GetInteger(none)", GETS, fmi2OK},
     {"fmi2GetBoolean(none)", GETS, fmi2OK},
     {"fmi2GetString(parameter)", GETS, fmi2OK},
-    {"fmi2SetReal(input)", A(INIT_MODE) | A(STEP_COMPLETE), fmi2OK},
+    {"fmi2SetReal(input)", A(INSTANTIATED) | A(INIT_MODE) | A(STEP_COMPLETE), fmi2OK}, /* (instantiated: the
+                                                                                   layer's documented leniency) */
     {"fmi2SetReal(fixed parameter)", A(INSTANTIATED) | A(INIT_MODE), fmi2OK},
     {"fmi2SetInteger(none)", A(INSTANTIATED) | A(INIT_MODE) | A(STEP_COMPLETE), fmi2OK},
     {"fmi2SetBoolean(none)", A(INSTANTIATED) | A(INIT_MODE) | A(STEP_COMPLETE), fmi2OK},
@@ -158,7 +159,7 @@ static fmi2Status call(int row, fmi2Component c, int s) {
         case 8: return fmi2GetBoolean_(c, NULL, 0, &b);
         case 9: if (str_vr < 0) return fmi2GetString_(c, NULL, 0, &str);
                 vr = (fmi2ValueReference)str_vr; return fmi2GetString_(c, &vr, 1, &str);
-        case 10: if (in_vr < 0) return s == INIT_MODE || s == STEP_COMPLETE ? fmi2OK : fmi2Error;
+        case 10: if (in_vr < 0) return s == INSTANTIATED || s == INIT_MODE || s == STEP_COMPLETE ? fmi2OK : fmi2Error;
                  vr = (fmi2ValueReference)in_vr; r = 0.0; return fmi2SetReal_(c, &vr, 1, &r);
         case 11: vr = param_vr; if (fmi2GetReal_(c, &vr, 1, &r) > fmi2Warning) r = 1.0;
                  return fmi2SetReal_(c, &vr, 1, &r);

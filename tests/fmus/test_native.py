@@ -382,3 +382,44 @@ def test_no_python_to_be_had_is_said_at_instantiation(c_host, archives):
     proc = subprocess.run(args, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 1 and "fmi2Instantiate returned NULL" in proc.stderr
     assert f"set {native.LIBPYTHON_ENV} to the shared libpython" in proc.stderr
+
+
+@pytest.mark.parametrize("name", ["MecanumPlant", "WheelController", "FormationMPC"])
+def test_inputs_set_in_the_instantiated_state_are_their_start_values(archives, name):
+    """The layer's second leniency (hosts such as the Compliance Checker with -i set inputs before initialisation
+    mode): an input set in the instantiated state is taken as its start value, said on the logAll category, and
+    the run is the one whose inputs were set in initialisation mode instead (bit for bit)."""
+    archive = archives[name]
+    inputs = [v for v in archive.md.modelVariables if v.causality == "input" and v.type == "Real"]
+    outputs = [v.valueReference for v in archive.md.modelVariables if v.causality == "output" and v.type == "Real"
+               and v.name not in WALL_CLOCK]
+    values = [0.5 + 0.25 * k for k in range(len(inputs))]  # (not the start values)
+    h = float(archive.md.defaultExperiment.stepSize)
+    runs = {}
+    for when in ("instantiated", "initialization", "instantiated, errors logged only"):
+        c = FMUComponent(archive, f"early-{name}-{when}")
+        c.instantiate(logging_on=True)
+        try:
+            if when.endswith("only"):  # (all off, then the one category on)
+                c.slave.setDebugLogging(False, [])
+                c.slave.setDebugLogging(True, ["logStatusError"])
+            if when.startswith("instantiated"):
+                c.set_real([v.valueReference for v in inputs], values)
+            c.setup(0.0)
+            c.enter_initialization()
+            if when == "initialization":
+                c.set_real([v.valueReference for v in inputs], values)
+            c.exit_initialization()
+            rows = [c.get_real(outputs)]
+            for k in range(5):
+                c.do_step(k * h, h)
+                rows.append(c.get_real(outputs))
+            runs[when] = (np.array(rows), list(c.messages))
+            c.terminate()
+        finally:
+            c.free()
+    assert np.array_equal(runs["instantiated"][0], runs["initialization"][0])
+    said = [m for m in runs["instantiated"][1] if "set in the instantiated state" in m]
+    assert len(said) == 1 and inputs[0].name in said[0] and said[0].startswith("[OK]")
+    for quiet in ("initialization", "instantiated, errors logged only"):  # (logAll off: not said)
+        assert not any("instantiated state" in m for m in runs[quiet][1])
