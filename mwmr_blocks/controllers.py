@@ -19,7 +19,7 @@ import numpy as np
 
 from .block import Block, State, StepOut, names
 from .dynamics import N_WHEELS, friction_matrix, mass_matrix, matvec4, rows, saturate
-from .params import ControllerParams, ESOParams, RobotParams
+from .params import ControllerParams, ESOParams, ParameterError, RobotParams
 from .plant import WHEELS
 from .registry import CONTROL_LAWS
 from .mpc import W_D, W_D_DOT
@@ -60,6 +60,13 @@ class ESO:
         """``A_tilde`` of Eq. (33); Hurwitz for the adopted gains."""
         I = np.eye(N_WHEELS)
         return np.block([[-self.M_inv_H - self.params.kz1 * I, I], [-self.params.kz2 * I, np.zeros((4, 4))]])
+
+    def euler_limit(self) -> float:
+        """The longest forward-Euler step ``h`` of (32) whose error dynamics (33) still decay: ``|1 + h lambda| < 1``
+        for every eigenvalue ``lambda`` of ``A_tilde``, i.e. ``h < min(-2 Re(lambda) / |lambda|^2)`` (about 0.134 s
+        for the adopted gains and the nominal robot)."""
+        lam = np.linalg.eigvals(self.error_matrix())
+        return float(np.min(-2.0 * lam.real / np.abs(lam) ** 2))
 
     def drive(self, tau: Vec) -> Vec:
         """``M^-1 sat(tau)`` of (32) for the commanded torque ``tau`` (saturated here)."""
@@ -211,6 +218,13 @@ class WheelController(Block):
     def __init__(self, params: ControllerParams | None = None):
         self.params = params or ControllerParams()
         self.law: ControlLaw = LAWS[self.params.controller](self.params)
+        eso = getattr(self.law, "eso", None)
+        if eso is not None and not self.params.max_substep < (limit := eso.euler_limit()):
+            # the observer's sub-step beyond the forward-Euler limit of (33): its estimates grow without bound
+            raise ParameterError(f"parameter max_substep = {self.params.max_substep!r} s is invalid: the observer's "
+                                 f"forward-Euler sub-step must be below {limit:.6g} s, the stability limit of its "
+                                 f"error dynamics (33) with Kz1 = {eso.params.kz1!r}, Kz2 = {eso.params.kz2!r} and the "
+                                 f"nominal robot", "max_substep", self.params.max_substep)
         self.state_layout = (("e2", N_WHEELS), *self.law.state_layout)
         self.M = mass_matrix(self.params.robot)
         self.H = friction_matrix(self.params.robot)

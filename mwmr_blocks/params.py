@@ -328,4 +328,5 @@ class ControllerParams(Params):
                                    "communication step is cut into equal sub-steps no longer than this (adopted: "
                                    "0.1 s, the longest step of the paper's scenarios, whose Euler run reproduces "
                                    "Table 2; Euler on the ESO (33) is unstable above about 0.134 s with Kz1 = 20, "
-                                   "Kz2 = 150)", lo=0, lo_open=True)
+                                   "Kz2 = 150: ESO-ASMC refuses a max_substep at or above that limit, computed from "
+                                   "the gains and the nominal robot, ESO.euler_limit)", lo=0, lo_open=True)

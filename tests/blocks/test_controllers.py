@@ -89,8 +89,32 @@ def test_controller_sub_steps_the_observer_no_longer_than_max_substep():
     w_hat = ctrl.state_dict(state)["w_hat"]
     assert np.all(np.isfinite(w_hat)) and np.abs(w_hat).max() < 10.0
     # (a step equal to max_substep is one sub-step: tests/test_golden.py holds the paper scenario's numbers)
-    coarse = WheelController(ControllerParams(max_substep=1.0))
-    sc = coarse.initial_state()
-    for k in range(500):
-        sc, _ = coarse.step(0.16 * k, sc, inputs, 0.16)
-    assert not np.all(np.abs(coarse.state_dict(sc)["w_hat"]) < 10.0)  # without sub-steps it diverges
+    from mwmr_blocks.params import ParameterError
+
+    with pytest.raises(ParameterError, match="parameter max_substep = 1.0 s is invalid"):  # (it would diverge: below)
+        WheelController(ControllerParams(max_substep=1.0))
+
+
+def test_the_observers_euler_limit_is_where_its_error_dynamics_stop_decaying():
+    """ESO.euler_limit (the longest forward-Euler step of (32) whose error dynamics (33) decay) against the error
+    dynamics themselves, stepped: 1 % below the limit the error of 2,000 Euler steps shrinks, 1 % above it grows;
+    the controller refuses a max_substep at the limit (the ESO-ASMC law), and the laws without an observer take it."""
+    import dataclasses
+
+    from mwmr_blocks.controllers import ESO
+    from mwmr_blocks.params import ESOParams, ParameterError, RobotParams
+
+    for gains in (ESOParams(), ESOParams(kz1=40.0, kz2=600.0)):
+        eso = ESO(gains, RobotParams())
+        limit, A = eso.euler_limit(), eso.error_matrix()
+        for factor, shrinks in ((0.99, True), (1.01, False)):
+            e = np.ones(8)
+            for _ in range(2000):
+                e = e + factor * limit * (A @ e)
+            assert (np.linalg.norm(e) < 1e-3) == shrinks, (gains, factor, np.linalg.norm(e))
+    assert ESO(ESOParams(), RobotParams()).euler_limit() == pytest.approx(0.134, abs=5e-4)  # (params.py's prose)
+    at_limit = dataclasses.replace(ControllerParams(), max_substep=ESO(ESOParams(), RobotParams()).euler_limit())
+    with pytest.raises(ParameterError, match="stability limit of its error dynamics"):
+        WheelController(at_limit)
+    for law in ("smc", "ratsmc"):
+        WheelController(dataclasses.replace(at_limit, controller=law))

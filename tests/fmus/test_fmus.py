@@ -192,6 +192,7 @@ def test_nan_input_is_an_error_status_naming_the_variable(fmu, drive):
     ("MecanumPlant", "m", -3.0), ("MecanumPlant", "w0_3", math.nan), ("MecanumPlant", "method", "midpoint"),
     ("FormationMPC", "qp", "gurobi"), ("FormationMPC", "Np", 0), ("WheelController", "controller", "pid"),
     ("WheelController", "eso_kz1", -20.0), ("MecanumLeader", "kind", "circle"),
+    ("WheelController", "max_substep", 0.2),  # (beyond the forward-Euler limit of the ESO (33), 0.134 s)
 ])
 def test_bad_parameter_fails_initialisation_naming_it(fmu, name, value, archives):
     from orchestration.loop.fmu import FMUComponent
