@@ -15,6 +15,12 @@ from .plant import BODY_VELOCITY, POSE, WHEELS
 
 BodyProfile = Callable[[float], Sequence[float]]
 
+#: rad: the most the leader's reference may turn within one integrator sub-step, at its fastest angular rate
+#: (:meth:`Leader.fastest_rate`): its accuracy bound. RK4's relative error per sub-step on a rotation of that angle
+#: is about angle^5 / 120 (3e-6); the paper's scenario turns 0.001 rad per 0.01 s step. A longer step needs more
+#: ``substeps``: a host's step of 1000 s in one RK4 step put the leader 43,750 m away.
+MAX_TURN_PER_SUBSTEP = 0.2
+
 
 class Leader(Block):
     """Kinematic leader (adopted: it follows its reference exactly).
@@ -46,9 +52,35 @@ class Leader(Block):
         self._v_mean, self._v_amp = (self.J @ w_mean).tolist(), (self.J @ w_amp).tolist()
         self._v_terms = tuple(zip(*(tuple(map(float, v)) for v in (p.v0, p.v_amp, p.v_phase))))
 
+        self._fastest = self.fastest_rate()
         self.body_velocity: Callable[[float], Sequence[float]] = self._velocity_function()
         self._step = self._pose_step()
         self._outputs = self._outputs_function()
+
+    def fastest_rate(self) -> float | None:
+        """rad/s: the fastest angular rate in the pose's rate (4), ``Rot(theta) v(t)``: the frequency of the reference
+        (``omega_ref`` of (47), ``v_omega``) where it varies, and the largest yaw rate ``|omega_z(t)|``; 0 for a
+        constant body velocity without yaw (any step is exact then); None for a profile callable (not known)."""
+        p = self.params
+        if self.profile is not None:
+            return None
+        if self._paper:
+            mean, amp, freq = self._v_mean, self._v_amp, p.omega_ref
+        else:
+            mean, amp, freq = [float(v) for v in p.v0], [float(v) for v in p.v_amp], p.v_omega
+        varies = any(a != 0.0 for a in amp)
+        return max(freq if varies else 0.0, abs(mean[2]) + abs(amp[2]))
+
+    def check_step(self, dt: float) -> None:
+        """The accuracy bound: a sub-step (``dt / substeps``) turns the reference by at most
+        :data:`MAX_TURN_PER_SUBSTEP` at its fastest rate (:meth:`fastest_rate`); a longer one is refused, saying how
+        many sub-steps would do."""
+        rate, n = self._fastest, self.params.substeps
+        if rate and rate * dt / n > MAX_TURN_PER_SUBSTEP:
+            need = math.ceil(rate * dt / MAX_TURN_PER_SUBSTEP)
+            raise ValueError(f"step {dt!r} s in {n} sub-step(s) turns the leader's reference by {rate * dt / n:.3g} rad "
+                             f"per sub-step at its fastest rate {rate:.3g} rad/s, beyond its accuracy bound of "
+                             f"{MAX_TURN_PER_SUBSTEP} rad: take a shorter step, or substeps = {need} or more")
 
     def wheel_speeds(self, t: float) -> list[float]:
         """Eq. (47) (``paper``), else ``J+ v(t)`` (2)."""
