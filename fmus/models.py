@@ -288,7 +288,7 @@ MODELS: dict[str, Model] = {m.name: m for m in (
           "(fmi2Discard, with a message)",
           (Group("mpc", MPCParams), Group("robot", RobotParams, only=KINEMATIC_ROBOT)), FormationMPCBlock,
           lambda p: FormationMPCBlock(p["mpc"], p["robot"]), step_size=MPCParams().Ts,
-          variable_step=False,  # the step must stay one divisor of Ts (the sample count is in the state)
+          variable_step=False,  # the step of the first call is kept (Sampler: a later one is refused)
           connect="Inputs x_l, y_l, theta_l, vx_l, vy_l, omega_l from the MecanumLeader and x_f, y_f, theta_f from "
                   "this follower's MecanumPlant; the formation offset is the parameter offset_1..3. Its desired wheel "
                   "speeds w_d1..4 and accelerations w_d_dot1..4 feed the WheelController."),

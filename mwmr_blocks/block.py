@@ -163,9 +163,12 @@ class Sampler(Block):
     """A block that samples its inputs at a call, computes its outputs there and holds them (state ``held``)
     until its next sample; so none of its outputs depends on the inputs of the same instant.
 
-    ``period``: None samples at every call; a period ``Ts`` samples at the first call and every ``Ts`` after,
-    holding between (``dt`` must divide ``Ts``; state ``countdown`` counts the calls to the next sample).
-    Subclasses implement ``initial_sampler_state`` and ``sample``."""
+    ``period``: None samples at every call; a period ``Ts`` samples at the first call (time ``t0``) and at the
+    times ``t0 + n Ts`` after it, by time, holding between: state ``t0``, ``n`` (the samples taken) and ``dt``, the
+    communication step of its first call, which every later call must keep (``dt`` divides ``Ts``; a sampler with
+    a period takes no varying step: its FMU declares canHandleVariableCommunicationStepSize = false, and a step
+    that differs from the first is refused, naming both).  Subclasses implement ``initial_sampler_state`` and
+    ``sample``."""
 
     #: sampling period, s (None: every call)
     period: float | None = None
@@ -183,7 +186,7 @@ class Sampler(Block):
         state = self.initial_sampler_state()
         state["held"] = (0.0,) * len(self.outputs)  # (tuples and floats; a state restored from JSON holds arrays)
         if self.period is not None:
-            state["countdown"] = 0.0
+            state.update(t0=0.0, n=0.0, dt=0.0)  # (no sample yet: n = 0)
         return state
 
     def initial_outputs(self, state: State, t: float = 0.0) -> dict:
@@ -202,10 +205,15 @@ class Sampler(Block):
         if self.period is None:
             new, values, note = self.sample(t, state, u, dt)
         else:
-            if state["countdown"] > 0:  # between two samples: hold
-                return ({**state, "countdown": float(state["countdown"]) - 1.0}, [float(v) for v in state["held"]],
-                        None)
+            first, n = float(state["dt"]), float(state["n"])
+            if first and not math.isclose(dt, first, rel_tol=self.DT_RTOL):
+                raise ValueError(f"step size dt = {dt!r} is invalid: it differs from this sampler's first step "
+                                 f"{first!r} s (its communication step is fixed: canHandleVariableCommunicationStepSize "
+                                 f"= false)")
+            t0 = float(state["t0"]) if n else t
+            if n and t < t0 + n * self.period - 0.5 * dt:  # between two samples (by time): hold
+                return state, [float(v) for v in state["held"]], None
             new, values, note = self.sample(t, state, u, dt)
-            new["countdown"] = float(round(self.period / dt) - 1)  # (a whole number: check_step)
+            new.update(t0=t0, n=n + 1.0, dt=first or float(dt))
         new["held"] = tuple(values)
         return new, values, note

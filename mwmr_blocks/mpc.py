@@ -64,9 +64,9 @@ def build_problem(params: MPCParams, x: np.ndarray, u_prev: np.ndarray, leader_v
 class FormationMPC(Sampler):
     """One follower's MPC, sampled every ``Ts``.
 
-    It samples at its first call and every ``Ts`` after (``dt`` must divide ``Ts``; between two samples a call
-    holds the outputs, so a host that steps every component at one rate ``h = Ts / r`` runs it unchanged: state
-    ``countdown``, see :class:`~mwmr_blocks.block.Sampler`).  At a sample (time t) it measures
+    It samples at its first call and every ``Ts`` after, by time (``dt`` must divide ``Ts`` and stay the step of
+    its first call; between two samples a call holds the outputs, so a host that steps every component at one rate
+    ``h = Ts / r`` runs it unchanged: state ``t0``, ``n``, ``dt``, see :class:`~mwmr_blocks.block.Sampler`).  At a sample (time t) it measures
     ``x = [lx, ly, theta_e]`` by (14), solves the QP (24) with the model (16)-(18) of the leader's body velocity,
     applies the first increment ``u(k) = u(k-1) + du(k)`` and holds, until the next call, the desired wheel
     speeds ``w_d = J+ (v_l + u)`` and ``w_d_dot = (w_d(k) - w_d(k-1)) / Ts`` (adopted; ``zero`` optional).

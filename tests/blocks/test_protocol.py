@@ -153,7 +153,7 @@ def test_diagnostics_come_back_from_the_step():
 
 def test_sampler_holds_between_samples():
     """The Sampler base: an MPC stepped at Ts / 4 samples at the first call and every fourth after, holding its
-    outputs in between (state countdown)."""
+    outputs in between (by time: state t0, n)."""
     mpc = FormationMPC()
     state = mpc.initial_state()
     u = [0.0, 0.0, 0.0, 0.04375, 0.03, 0.0, -0.2, 0.05, 0.01]
@@ -177,3 +177,25 @@ def test_a_step_size_is_checked_whatever_step_came_before(name, make, dt):
         with pytest.raises(ValueError, match="step size dt = .* is invalid"):
             block.step_values(2 * dt, state, u, bad)
     block.step_values(2 * dt, state, u, dt)  # and the good one again
+
+
+def test_a_sampler_with_a_period_refuses_a_step_other_than_its_first_and_samples_by_time():
+    """The MPC's communication step is fixed (canHandleVariableCommunicationStepSize = false): after steps of
+    0.05 s, one of 0.1 s is refused naming both (a host's steps 0.05, 0.1, 0.05 once made it sample at 0, 0.15 and
+    0.25, counting calls); with its step kept it samples at t0 + n Ts by time, also from a restored state."""
+    mpc = FormationMPC()
+    u = [0.0, 0.0, 0.0, 0.04375, 0.03, 0.0, -0.2, 0.05, 0.01]
+    state = mpc.initial_state()
+    samples = []
+    for k in range(6):
+        new, values, _ = mpc.step_values(0.05 * k, state, u, 0.05)
+        if new["n"] != state["n"]:
+            samples.append(round(0.05 * k, 12))
+        state = new
+    assert samples == [0.0, 0.1, 0.2]  # (Ts = 0.1 s)
+    with pytest.raises(ValueError, match=r"dt = 0.1 is invalid: it differs from this sampler's first step 0.05 s"):
+        mpc.step_values(0.3, state, u, 0.1)
+    after, _, _ = mpc.step_values(0.3, dict(state), u, 0.05)  # (a copy, as a restored state is)
+    assert after["n"] == state["n"] + 1  # t = 0.3 is a sample time
+    held, _, _ = mpc.step_values(0.35, after, u, 0.05)
+    assert held["n"] == after["n"]  # t = 0.35 is not

@@ -499,3 +499,26 @@ def test_a_python_exception_in_a_step_is_an_error_status_with_its_message(drive,
     d.c.enter_initialization()
     d.c.exit_initialization()
     d.c.do_step(0.0, 0.01)
+
+
+def test_the_mpc_refuses_a_step_other_than_its_first_with_discard(archives):
+    """canHandleVariableCommunicationStepSize = false, kept: FormationMPC stepped at 0.05 s then asked for 0.1 s
+    returns fmi2Discard naming both steps (it once counted calls: steps 0.05, 0.1, 0.05 made it sample at 0, 0.15
+    and 0.25)."""
+    from orchestration.loop.fmu import FMUComponent
+
+    c = FMUComponent(archives["FormationMPC"], "fixed-step")
+    c.instantiate()
+    try:
+        c.setup(0.0)
+        c.enter_initialization()
+        c.exit_initialization()
+        c.do_step(0.0, 0.05)
+        c.do_step(0.05, 0.05)
+        with pytest.raises(ComponentError) as err:
+            c.do_step(0.1, 0.1)
+        assert err.value.status == "DISCARD"
+        assert any("dt = 0.1 is invalid: it differs from this sampler's first step 0.05 s" in m
+                   for m in err.value.messages)
+    finally:
+        c.free()
