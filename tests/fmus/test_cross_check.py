@@ -93,3 +93,51 @@ def test_each_fmu_replays_its_reference(tree, name, tmp_path):
     got = np.array(got)
     assert got.shape == ref.shape
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9)
+
+
+#: Where the FMU Compliance Checker is found: $MWMR_FMUCHECK, else fmuCheck.linux64 on PATH (built by hand from
+#: modelica-tools/FMUComplianceChecker, see the README's "Outside hosts"; it cannot be fetched in CI).
+FMUCHECK_ENV = "MWMR_FMUCHECK"
+#: Largest difference of the checker's outputs from _ref.csv, relative to max(1, |value|): it reads the inputs from
+#: _in.csv and prints 17 digits; what it computes is the FMU's own arithmetic, so only the printing differs.
+CHECKER_TOLERANCE = 1e-9
+
+
+@pytest.fixture(scope="module")
+def fmucheck():
+    import os
+    import shutil
+
+    exe = os.environ.get(FMUCHECK_ENV) or shutil.which("fmuCheck.linux64")
+    if not exe:
+        pytest.skip(f"the FMU Compliance Checker is not installed (set {FMUCHECK_ENV} or put fmuCheck.linux64 on "
+                    f"PATH; the README's 'Outside hosts' says how to build it): not run")
+    return exe
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_the_compliance_checker_with_the_inputs_csv_runs_each_fmu_to_its_reference(fmucheck, tree, name, tmp_path):
+    """The FMU Compliance Checker as the fmi-cross-check rules run it, ``-i <Model>_in.csv`` for an FMU with inputs
+    (it sets them in the instantiated state: "Failed to initialize" before the layer took them there), in an empty
+    environment: exit 0, no error, and its outputs equal _ref.csv at every common time."""
+    folder = next(tree.glob(f"fmus/2.0/cs/linux64/mwmr-fmi/*/{name}"))
+    opt = dict(line.split(",") for line in (folder / f"{name}_ref.opt").read_text().split())
+    inputs = folder / f"{name}_in.csv"
+    scratch = tmp_path / "unzip"
+    scratch.mkdir()
+    out = tmp_path / "out.csv"
+    proc = subprocess.run([fmucheck, "-h", opt["StepSize"], "-s", opt["StopTime"],
+                           *(["-i", str(inputs)] if inputs.exists() else []), "-o", str(out), "-l", "3", "-f",
+                           "-t", str(scratch), str(folder / f"{name}.fmu")],
+                          capture_output=True, text=True, timeout=600, env={"PATH": "/usr/bin:/bin"})
+    log = proc.stdout + proc.stderr
+    assert proc.returncode == 0 and "\t0 Error(s)" in log, log[-3000:]
+    ref_names, ref = _read(folder / f"{name}_ref.csv")
+    got_names, got = _read(out)
+    got_t = got[:, got_names.index("time")]
+    rows = [(i, int(np.argmin(np.abs(got_t - t)))) for i, t in enumerate(ref[:, 0])]
+    rows = [(i, j) for i, j in rows if abs(got_t[j] - ref[i, 0]) < 1e-9]
+    assert len(rows) >= len(got_t) - 1  # (every output point of the checker is a reference time)
+    cols = [got_names.index(n) for n in ref_names]
+    a, b = ref[[i for i, _ in rows]], got[[j for _, j in rows]][:, cols]
+    assert np.max(np.abs(a - b) / np.maximum(1.0, np.abs(a))) <= CHECKER_TOLERANCE
