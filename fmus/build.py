@@ -5,7 +5,8 @@ pythonfmu 0.7 leaves out what FMI 2.0 hosts rely on; :func:`complete_model_descr
 - ``unit`` on every Real and the ``UnitDefinitions`` (SI base-unit exponents) of the units used;
 - ``ModelStructure/Outputs`` with ``dependencies=""``: no output depends on an input of the same instant
   (every output passes through a state or a sample), so hosts see no algebraic loop;
-- ``ModelStructure/InitialUnknowns``: the outputs, whose initial values are calculated from parameters;
+- ``ModelStructure/InitialUnknowns``: the outputs, whose initial values are calculated from parameters, with
+  ``dependencies`` listing the parameters (never an input: no algebraic loop at initialisation either);
 - ``DefaultExperiment`` (0 .. the model's stop time, the FMU's natural communication step);
 - ``min``/``max`` from the parameter dataclasses' ranges, display units (deg, rpm) and the log categories.
 
@@ -114,7 +115,7 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
     units = {v.name: v.unit for v in table.values() if v.kind == "real"}
     variables = root.find("ModelVariables")
     used: list[str] = []
-    output_indices = []
+    output_indices, known_parameters = [], []
     for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
         real = sv.find("Real")
         if real is not None:
@@ -137,6 +138,8 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
                     typed.set(attr, repr(cast(bound)) if cast is float else str(cast(bound)))
         if sv.get("causality") == "output":
             output_indices.append(index)
+        if sv.get("causality") == "parameter" and sv.get("initial", "exact") == "exact":
+            known_parameters.append(index)
     root.set("variableNamingConvention", "flat")  # every name is a flat identifier (check_name)
     for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
         root.remove(old)
@@ -158,8 +161,11 @@ def complete_model_description(xml_text: bytes | str, model: Model) -> str:
         initial = ET.SubElement(structure, "InitialUnknowns")
         for index in output_indices:
             ET.SubElement(outputs, "Unknown", index=str(index), dependencies="")
-            # the initial outputs are calculated from parameters only (no dependencies attribute: all knowns)
-            ET.SubElement(initial, "Unknown", index=str(index))
+            # the initial outputs are calculated from the parameters, never from an input: their dependencies are
+            # the parameters (knowns with initial = exact), said so (without the attribute an initial unknown
+            # depends on every known, the inputs too, and OMSimulator reports an algebraic loop)
+            ET.SubElement(initial, "Unknown", index=str(index),
+                          dependencies=" ".join(map(str, known_parameters)))
     children = sorted(list(root), key=lambda e: _ORDER.index(e.tag))
     for child in list(root):
         root.remove(child)

@@ -166,7 +166,13 @@ def test_model_description_complete(fmu, fmu_paths):
     outputs = root.find("ModelStructure/Outputs")
     assert all(u.get("dependencies") == "" for u in outputs)
     n_out = sum(sv.get("causality") == "output" for sv in svs)
-    assert len(outputs) == n_out == len(root.find("ModelStructure/InitialUnknowns"))
+    initial = root.find("ModelStructure/InitialUnknowns")
+    assert len(outputs) == n_out == len(initial)
+    # an initial unknown depends on parameters only, each listed: never on an input (no algebraic loop in a host
+    # that reads them: OMSimulator took a missing attribute for "every known, the inputs too")
+    parameters = {str(i) for i, sv in enumerate(svs, start=1) if sv.get("causality") == "parameter"}
+    for u in initial:
+        assert u.get("dependencies") is not None and set(u.get("dependencies").split()) <= parameters
     assert root.find("DefaultExperiment").get("stepSize") in ("0.01", "0.1")
     assert not is_stale(fmu_paths[fmu])
 
