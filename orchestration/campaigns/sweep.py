@@ -273,7 +273,8 @@ def expand(spec: SweepSpec, limit: int | None = None, context: str | None = None
                 return
             values = {**dict(zip(names, combo)), **draws}
             key = json.dumps({"sample": s, **values, "context": context}, sort_keys=True)
-            yield {"id": f"{n:05d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}", "sample": s, **values}
+            yield {"id": f"{n:0{CASE_NUMBER_DIGITS}d}-{hashlib.sha1(key.encode()).hexdigest()[:8]}", "sample": s,
+                   **values}
             n += 1
 
 
@@ -430,15 +431,20 @@ def folder_context(out: Path, spec: SweepSpec) -> tuple[str, bool]:
 
 
 def folder_cases(out: Path, spec: SweepSpec) -> dict[str, dict] | None:
-    """The cases the spec of the sweep folder ``out`` makes, by id, with the context its cases were made with
-    (None when it cannot be known: an earlier version's folder whose base cannot be resolved from here)."""
+    """The cases the spec of the sweep folder ``out`` makes, by id, with the context its cases were made with, as
+    far as its case files go (a case's id starts with its number: an earlier run with a larger ``--limit`` left
+    more than spec.json's count); None when it cannot be known (an earlier version's folder whose base cannot be
+    resolved from here)."""
     context, _ = folder_context(out, spec)
     if context is None:
         return None
-    from orchestration.inputs import read_json
+    numbers = [int(f.name[:CASE_NUMBER_DIGITS]) for f in (Path(out) / "cases").glob("*.json")
+               if f.name[:CASE_NUMBER_DIGITS].isdigit()]
+    return {c["id"]: c for c in expand(spec, max(numbers, default=-1) + 1, context)}
 
-    count = read_json(Path(out) / "spec.json", "spec.json").get("cases")  # (None, in an early folder: all)
-    return {c["id"]: c for c in expand(spec, count, context)}
+
+#: The digits of a case's number at the start of its id (``00042-1a2b3c4d``).
+CASE_NUMBER_DIGITS = 5
 
 
 #: How close a replay's metrics must be to its case row's, relative to max(1, |value|) (``mwmr run --case``).
@@ -481,7 +487,10 @@ def finished_rows(out: Path, cases: dict[str, dict] | None = None, strict: bool 
     for f in sorted((out / "cases").glob("*.json")):
         try:
             row = read_json(f, "case file", table=False)
-            problem = check_row(row, f, cases)
+            # (a resume checks the rows of its own cases against them; a row of a case it does not run, left by
+            # a run with a larger --limit, is kept as it is: only a report, strict, needs every row to be one)
+            own = cases is not None and (strict or (isinstance(row, dict) and row.get("id") in cases))
+            problem = check_row(row, f, cases if own else None)
         except InputFileError as exc:
             problem = str(exc)
         if problem and strict:

@@ -377,3 +377,21 @@ def test_a_wheel_controller_fed_by_its_plant_runs_and_is_reported(tmp_path, caps
     assert code == 0 and "follower 1 (no MPC, ctrl1, plant1; eso-asmc)" in out
     metrics = json.loads((tmp_path / "out" / "no-mpc" / "metrics.json").read_text())
     assert metrics["followers"][0]["table3"]["IAVE"] == [0.0, 0.0, 0.0, 0.0]
+
+
+def test_a_resume_with_a_smaller_limit_keeps_the_other_cases_for_the_report(made, tmp_path, capsys):
+    """A sweep run again into its folder with --limit 1 checks its one case and says nothing of the other's file,
+    which it does not run; spec.json then counts 1 case, and --report still takes both (a case's number is in its
+    id): the checks refuse what is wrong, not what an earlier, larger run left."""
+    from orchestration.campaigns.sweep import load_spec
+
+    folder = _copy(made, "sweep", tmp_path)
+    (tmp_path / "tiny.toml").write_text(TINY_SPEC)
+    code, err = _cli(["sweep", tmp_path / "tiny.toml", "--out", folder, "--limit", "1", "--workers", "1", "--quiet"],
+                     capsys)
+    assert code == 0 and err == [], err
+    assert json.loads((folder / "spec.json").read_text())["cases"] == 1
+    assert load_spec(tmp_path / "tiny.toml").samples == 2
+    code, err = _cli(["sweep", "--report", folder], capsys)
+    assert code == 0 and err == []
+    assert len((folder / "summary.csv").read_text().splitlines()) == 1 + 2  # (the header, both cases)
