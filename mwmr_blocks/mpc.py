@@ -11,7 +11,7 @@ from .block import Sampler, State, StepOut, names
 from .dynamics import matvec3, rows
 from .formation import NX, discrete_model, discretize, relative_position, relative_state, stacked_linear_model
 from .kinematics import jacobian_pinv
-from .params import MPCParams, RobotParams
+from .params import UNBOUNDED, MPCParams, RobotParams
 from .qp import MPCProblem, QPBackend, QPResult, Repeated, backend_options, make_backend
 
 LEADER_POSE = ("x_l", "y_l", "theta_l")
@@ -31,6 +31,13 @@ def backend_from_params(params: MPCParams) -> QPBackend:
     return make_backend(params.qp, **backend_options(params.qp, params))
 
 
+def state_bound(bound) -> np.ndarray:
+    """A state bound of (20) as the QP takes it: a component at or beyond :data:`~mwmr_blocks.params.UNBOUNDED` in
+    magnitude (the finite default that stands for none) is infinite."""
+    b = np.asarray(bound, dtype=float)
+    return np.where(np.abs(b) >= UNBOUNDED, np.copysign(np.inf, b), b)
+
+
 @functools.lru_cache(maxsize=32)
 def constant_data(params: MPCParams, n_followers: int) -> dict:
     """The parts of the QP data that depend on the parameters only (cached; read-only arrays), with the same
@@ -38,7 +45,8 @@ def constant_data(params: MPCParams, n_followers: int) -> dict:
     tile = lambda v: np.tile(np.asarray(v, dtype=float), n_followers)  # noqa: E731
     n = NX * n_followers
     out = dict(B_d=params.Ts * np.eye(n), x_ref=tile(params.offset), q=np.full(n, params.q), p=np.full(n, params.p),
-               u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(params.x_min), x_max=tile(params.x_max))
+               u_max=tile(params.u_max), du_max=tile(params.du_max), x_min=tile(state_bound(params.x_min)),
+               x_max=tile(state_bound(params.x_max)))
     for a in out.values():
         a.setflags(write=False)
     probe = MPCProblem(A_d=np.eye(n), x0=np.zeros(n), u_prev=np.zeros(n), Np=params.Np, **out)

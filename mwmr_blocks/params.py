@@ -21,6 +21,10 @@ from .qp import BACKENDS
 from .registry import CONTROL_LAWS
 
 INF = math.inf
+#: A state bound at or beyond this magnitude is no bound (OSQP's own infinity, OSQP_INFTY): the MPC's x_min and
+#: x_max default to it, finite, so that no FMU variable starts at +-INF (hosts report an infinite value read with
+#: fmi2GetReal as an error: OMSimulator); the MPC takes such a bound as infinite (mwmr_blocks.mpc).
+UNBOUNDED = 1e30
 
 #: Torque limit of each wheel motor, N m.  Adopted: the axes of Figs. 8, 11 and 13.
 TAU_MAX_DEFAULT = 50.0
@@ -231,10 +235,12 @@ class MPCParams(Params):
                          doc="|u_j| bound (adopted: Figs. 5-6)", length=3, lo=0, lo_open=True, allow_inf=True)
     du_max: tuple = param((0.02, 0.02, 0.02), unit="m/s, m/s, rad/s", symbol="du_max", eq="(20)",
                           doc="|du_j| bound per step (adopted: Figs. 5-6)", length=3, lo=0, lo_open=True, allow_inf=True)
-    x_min: tuple = param((-INF, -INF, -INF), unit="m, m, rad", symbol="x_min", eq="(20)",
-                         doc="lower state bound (adopted: unbounded)", length=3, allow_inf=True)
-    x_max: tuple = param((INF, INF, INF), unit="m, m, rad", symbol="x_max", eq="(20)",
-                         doc="upper state bound (adopted: unbounded)", length=3, allow_inf=True)
+    x_min: tuple = param((-UNBOUNDED, -UNBOUNDED, -UNBOUNDED), unit="m, m, rad", symbol="x_min", eq="(20)",
+                         doc="lower state bound; at or below -1e30: none (adopted: unbounded)", length=3,
+                         allow_inf=True)
+    x_max: tuple = param((UNBOUNDED, UNBOUNDED, UNBOUNDED), unit="m, m, rad", symbol="x_max", eq="(20)",
+                         doc="upper state bound; at or above 1e30: none (adopted: unbounded)", length=3,
+                         allow_inf=True)
     offset: tuple = param((0.0, 0.2, 0.0), unit="m, m, rad", symbol="x_d", eq="(23)",
                           doc="desired formation offset (lx_d, ly_d, theta_e_d) (adopted: (0, 0.2, 0))", length=3)
     qp: str = param("osqp", unit="", symbol="", eq="(24)",

@@ -13,6 +13,7 @@ into place when it is whole.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import shutil
@@ -37,6 +38,8 @@ MAX_FRAMES = 200
 FIGSIZE, DPI = (6.0, 6.0), 100
 #: Colours of the palette each frame is reduced to (the figure uses a handful).
 PALETTE_COLOURS = 64
+#: zlib level of the PNG bytes a frame is kept as until the GIF is written (1: fastest; the frames are flat colours).
+PNG_LEVEL = 1
 #: The name of the animation in a run's figures folder.
 GIF_NAME = "formation.gif"
 #: Wheel width as a fraction of the wheel's length 2R.
@@ -91,9 +94,20 @@ class _PaletteWriter(animation.PillowWriter):
         for a in self.moving:
             self.fig.draw_artist(a)
         frame = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-        # fast octree: 3.5 ms a frame against median cut's 20 ms (measured), the same few flat colours
-        self._frames.append(frame.convert("RGB").quantize(colors=PALETTE_COLOURS,
-                                                           method=Image.Quantize.FASTOCTREE))
+        # fast octree: 3.5 ms a frame against median cut's 20 ms (measured), the same few flat colours; kept as PNG
+        # bytes (a few kB; the palette frames themselves took 72 MB for 200 frames, and Pillow copies each again
+        # as it writes the GIF)
+        png = io.BytesIO()
+        frame.convert("RGB").quantize(colors=PALETTE_COLOURS, method=Image.Quantize.FASTOCTREE).save(
+            png, "PNG", compress_level=PNG_LEVEL)
+        self._frames.append(png.getvalue())
+
+    def finish(self):
+        """The GIF from the kept frames, each decoded as Pillow reaches it (matplotlib's PillowWriter.finish, fed
+        lazily)."""
+        frames = (Image.open(io.BytesIO(data)) for data in self._frames)
+        first = next(frames)
+        first.save(self.outfile, save_all=True, append_images=frames, duration=int(1000 / self.fps), loop=0)
 
 
 def animate(result, path: Path | str, max_frames: int = MAX_FRAMES, fps: int = FPS) -> Path:

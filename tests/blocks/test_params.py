@@ -72,3 +72,21 @@ def test_paper_values():
     m = P.MPCParams()
     assert (m.Ts, m.Np, m.q, m.p) == (0.1, 3, 1200, 200)
     assert P.ESOParams().kz1 == 20 and P.ESOParams().kz2 == 150
+
+
+def test_an_unbounded_state_bound_is_finite_as_a_value_and_infinite_for_the_qp():
+    """x_min and x_max default to -+1e30 (UNBOUNDED, OSQP's infinity), not -+inf, so that no FMU variable starts
+    infinite; the MPC hands the QP infinite bounds for them, exactly what explicit infinities give, and a finite
+    bound given for one component stays that bound."""
+    import numpy as np
+
+    from mwmr_blocks.mpc import constant_data
+
+    default = P.MPCParams()
+    assert all(abs(b) == P.UNBOUNDED for b in (*default.x_min, *default.x_max))
+    explicit = P.MPCParams(x_min=(-np.inf,) * 3, x_max=(np.inf,) * 3)
+    a, b = constant_data(default, 2), constant_data(explicit, 2)
+    for key in ("x_min", "x_max"):
+        assert np.array_equal(a[key], b[key]) and np.all(np.isinf(a[key]))
+    one = constant_data(P.MPCParams(x_min=(-P.UNBOUNDED, 5.0, -P.UNBOUNDED)), 1)
+    assert list(one["x_min"]) == [-np.inf, 5.0, -np.inf]

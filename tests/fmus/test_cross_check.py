@@ -96,7 +96,7 @@ def test_each_fmu_replays_its_reference(tree, name, tmp_path):
 
 
 #: Where the FMU Compliance Checker is found: $MWMR_FMUCHECK, else fmuCheck.linux64 on PATH (built by hand from
-#: modelica-tools/FMUComplianceChecker, see the README's "Outside hosts"; it cannot be fetched in CI).
+#: modelica-tools/FMUComplianceChecker, see the README's "Use the FMUs in another tool"; it cannot be fetched in CI).
 FMUCHECK_ENV = "MWMR_FMUCHECK"
 #: Largest difference of the checker's outputs from _ref.csv, relative to max(1, |value|): it reads the inputs from
 #: _in.csv and prints 17 digits; what it computes is the FMU's own arithmetic, so only the printing differs.
@@ -111,7 +111,7 @@ def fmucheck():
     exe = os.environ.get(FMUCHECK_ENV) or shutil.which("fmuCheck.linux64")
     if not exe:
         pytest.skip(f"the FMU Compliance Checker is not installed (set {FMUCHECK_ENV} or put fmuCheck.linux64 on "
-                    f"PATH; the README's 'Outside hosts' says how to build it): not run")
+                    f"PATH; the README's 'Use the FMUs in another tool' says how to build it): not run")
     return exe
 
 

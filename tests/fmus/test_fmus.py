@@ -163,6 +163,8 @@ def test_model_description_complete(fmu, fmu_paths):
         real = sv.find("Real")
         if real is not None:
             assert real.get("unit") in units, sv.get("name")
+            # no infinite default anywhere (hosts count an infinite fmi2GetReal as an error: OMSimulator)
+            assert real.get("start") is None or math.isfinite(float(real.get("start"))), sv.get("name")
     outputs = root.find("ModelStructure/Outputs")
     assert all(u.get("dependencies") == "" for u in outputs)
     n_out = sum(sv.get("causality") == "output" for sv in svs)

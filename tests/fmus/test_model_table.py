@@ -8,7 +8,7 @@ import pytest
 
 from fmus.models import MODELS, interface, model
 from mwmr_blocks import qp
-from mwmr_blocks.params import MPCParams, ParameterError, RobotParams
+from mwmr_blocks.params import UNBOUNDED, MPCParams, ParameterError, RobotParams
 
 
 def _non_default_values(name):
@@ -24,7 +24,7 @@ def _non_default_values(name):
             out[p.name] = next(c for c in choices if c != p.default)
         elif p.kind == "integer":
             out[p.name] = p.default + 1 if p.hi is None or p.default + 1 <= p.hi else p.default - 1
-        elif p.default in (float("inf"), float("-inf")):
+        elif abs(p.default) >= UNBOUNDED:
             continue  # an unbounded state bound: a finite one would have to respect x_min < x_max
         else:
             out[p.name] = p.default * 0.5 if p.default and (p.lo is None or p.default * 0.5 > p.lo) else 0.25
