@@ -32,6 +32,8 @@ static const char *const METHODS[M_N] = {"set_values", "get_values",      "initi
 
 struct mwmr_slave {
     void *sink;
+    const mwmr_pyapi *py; /* this copy's binding, set by enter() for the operation under way only (the next
+                             operation may come through another copy of the binary: it sets it again) */
     PyObj *obj, *queue, *drain, *methods[M_N];
     PyObj *input_list; /* reused between steps */
     char **strings;    /* the strings of the last get_values of strings */
@@ -46,12 +48,12 @@ struct mwmr_slave_state {
 static mwmr_slave_state *new_state(mwmr_slave *s, PyObj *obj) {
     mwmr_slave_state *st = malloc(sizeof *st);
     if (!st) {
-        PY->Py_DecRef(obj);
+        s->py->Py_DecRef(obj);
         return NULL;
     }
     st->obj = obj;
     st->free_state = s->methods[M_FREE_STATE];
-    PY->Py_IncRef(st->free_state);
+    s->py->Py_IncRef(st->free_state);
     return st;
 }
 
@@ -66,17 +68,18 @@ static void logf_(mwmr_slave *s, mwmr_status st, const char *fmt, ...) {
 
 /* Take the GIL; 0 (logged) when the interpreter is gone (the host's Python finalised at exit). */
 static int enter(mwmr_slave *s, int *g, const char *op) {
-    if (!mwmr_python_alive(PY)) {
+    const mwmr_pyapi *py = s->py = PY;
+    if (!mwmr_python_alive(py)) {
         logf_(s, MWMR_ERROR, "%s: the Python interpreter of this process has been finalised", op);
         return 0;
     }
-    *g = PY->PyGILState_Ensure();
+    *g = py->PyGILState_Ensure();
     return 1;
 }
 
 /* Forward the slave's queued log messages (pythonfmu's Fmi2Slave.log appends to log_queue) and empty it. */
 static void drain(mwmr_slave *s) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py;
     if (!s->queue || !s->drain) return;
     mwmr_ssize n = py->PyList_Size(s->queue);
     if (n <= 0) {
@@ -107,12 +110,12 @@ static void drain(mwmr_slave *s) {
  * (handed back to the host's interpreter). */
 static mwmr_status failed(mwmr_slave *s, const char *op) {
     int interrupted = 0;
-    char *e = mwmr_python_error(PY, &interrupted);
+    char *e = mwmr_python_error(s->py, &interrupted);
     drain(s);
     if (interrupted) {
         logf_(s, MWMR_INTERRUPTED, "%s " MWMR_INTERRUPTED_TEXT ": a Ctrl-C or SIGINT reached the FMU's code); the "
                                    "instance's computation is incomplete", op);
-        mwmr_python_hand_back_interrupt(PY);
+        mwmr_python_hand_back_interrupt(s->py);
     } else {
         logf_(s, MWMR_ERROR, "%s: %s", op, e ? e : "the Python call failed");
     }
@@ -122,7 +125,7 @@ static mwmr_status failed(mwmr_slave *s, const char *op) {
 
 /* Call method m with up to four arguments (NULL-terminated); the result (new reference) or NULL. */
 static PyObj *call(mwmr_slave *s, int m, PyObj *a, PyObj *b, PyObj *c, PyObj *d) {
-    return PY->PyObject_CallFunctionObjArgs(s->methods[m], a, b, c, d, NULL);
+    return s->py->PyObject_CallFunctionObjArgs(s->methods[m], a, b, c, d, NULL);
 }
 
 static PyObj *vr_list(const mwmr_pyapi *py, const unsigned int vr[], size_t n) {
@@ -132,7 +135,7 @@ static PyObj *vr_list(const mwmr_pyapi *py, const unsigned int vr[], size_t n) {
 }
 
 static void release(mwmr_slave *s) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     PyObj **objs[] = {&s->obj, &s->queue, &s->drain, &s->input_list};
     for (size_t i = 0; i < sizeof objs / sizeof objs[0]; i++) {
         if (*objs[i]) py->Py_DecRef(*objs[i]);
@@ -153,7 +156,7 @@ static void free_strings(mwmr_slave *s) {
 
 /* Make the Python slave (boot's load); 0, or -1 logged. GIL held. */
 static int make(mwmr_slave *s, const mwmr_slave_args *a) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     char why[1024];
     PyObj *globals = mwmr_python_boot(py, a->resources, MWMR_BOOT_FILE, why, sizeof why);
     if (!globals && py->PyErr_Occurred()) return failed(s, "fmi2Instantiate: the FMU's start-up code"), -1;
@@ -197,6 +200,7 @@ static mwmr_slave *py_create(const mwmr_slave_args *a) {
     mwmr_slave *s = calloc(1, sizeof *s);
     if (!s) return NULL;
     s->sink = a->sink;
+    s->py = py;
     int g = py->PyGILState_Ensure();
     int rc = make(s, a);
     if (rc) release(s);
@@ -210,7 +214,7 @@ static mwmr_slave *py_create(const mwmr_slave_args *a) {
 
 static mwmr_status py_set_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type type, const unsigned int vr[],
                                  size_t n, const void *values) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "set")) return MWMR_ERROR;
     PyObj *vals = py->PyList_New((mwmr_ssize)n);
@@ -235,7 +239,7 @@ static mwmr_status py_set_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type
 
 /* One returned value into out[k]: 0, or -1 with a Python exception. */
 static int put(mwmr_slave *s, enum mwmr_type type, PyObj *item, void *out, size_t k) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py;
     if (type == MWMR_REAL) {
         double v = py->PyFloat_AsDouble(item);
         if (v == -1.0 && py->PyErr_Occurred()) return -1;
@@ -263,7 +267,7 @@ static int put(mwmr_slave *s, enum mwmr_type type, PyObj *item, void *out, size_
 
 /* A returned list of n values into out; 0, or -1 (logged). */
 static int take_list(mwmr_slave *s, const char *op, PyObj *list, enum mwmr_type type, size_t n, void *out) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py;
     mwmr_ssize got = py->PyList_Size(list);
     if (got != (mwmr_ssize)n) {
         py->PyErr_Clear();
@@ -278,7 +282,7 @@ static int take_list(mwmr_slave *s, const char *op, PyObj *list, enum mwmr_type 
 
 static mwmr_status py_get_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type type, const unsigned int vr[],
                                  size_t n, void *values) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "get")) return MWMR_ERROR;
     if (type == MWMR_STRING) {
@@ -299,7 +303,7 @@ static mwmr_status py_get_values(mwmr_slave *s, mwmr_phase phase, enum mwmr_type
 /* The outputs list of initialise/step (Real outputs, then Integer outputs, in model order) into the caches. */
 static mwmr_status take_outputs(mwmr_slave *s, const char *op, PyObj *r, double reals[], int integers[]) {
     const mwmr_model *m = &MWMR_MODEL;
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py;
     mwmr_ssize got = py->PyList_Size(r);
     if (got != m->n_real_outputs + m->n_int_outputs) {
         py->PyErr_Clear();
@@ -316,7 +320,7 @@ static mwmr_status take_outputs(mwmr_slave *s, const char *op, PyObj *r, double 
 }
 
 static mwmr_status py_initialise(mwmr_slave *s, double start_time, double reals[], int integers[]) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "fmi2ExitInitializationMode")) return MWMR_ERROR;
     PyObj *t = py->PyFloat_FromDouble(start_time);
@@ -331,7 +335,7 @@ static mwmr_status py_initialise(mwmr_slave *s, double start_time, double reals[
 }
 
 static mwmr_status py_step(mwmr_slave *s, double t, double h, int inputs_changed, double reals[], int integers[]) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     const mwmr_model *m = &MWMR_MODEL;
     int g;
     if (!enter(s, &g, "fmi2DoStep")) return MWMR_ERROR;
@@ -362,7 +366,7 @@ static mwmr_status py_step(mwmr_slave *s, double t, double h, int inputs_changed
 }
 
 static mwmr_status py_get_state(mwmr_slave *s, mwmr_phase phase, mwmr_slave_state **out) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "fmi2GetFMUstate")) return MWMR_ERROR;
     PyObj *ph = py->PyLong_FromLong(phase);
@@ -376,7 +380,7 @@ static mwmr_status py_get_state(mwmr_slave *s, mwmr_phase phase, mwmr_slave_stat
 }
 
 static mwmr_status py_set_state(mwmr_slave *s, mwmr_phase phase, const mwmr_slave_state *state) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "fmi2SetFMUstate")) return MWMR_ERROR;
     PyObj *ph = py->PyLong_FromLong(phase);
@@ -390,7 +394,7 @@ static mwmr_status py_set_state(mwmr_slave *s, mwmr_phase phase, const mwmr_slav
 }
 
 static mwmr_status py_serialize(mwmr_slave *s, const mwmr_slave_state *state, char **bytes, size_t *n) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "fmi2SerializeFMUstate")) return MWMR_ERROR;
     PyObj *b = call(s, M_SERIALIZE, state->obj, NULL, NULL, NULL);
@@ -412,7 +416,7 @@ static mwmr_status py_serialize(mwmr_slave *s, const mwmr_slave_state *state, ch
 }
 
 static mwmr_status py_deserialize(mwmr_slave *s, const char *bytes, size_t n, mwmr_slave_state **out) {
-    const mwmr_pyapi *py = PY;
+    const mwmr_pyapi *py = s->py = PY;
     int g;
     if (!enter(s, &g, "fmi2DeSerializeFMUstate")) return MWMR_ERROR;
     PyObj *b = py->PyBytes_FromStringAndSize(bytes, (mwmr_ssize)n);
