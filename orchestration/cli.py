@@ -577,14 +577,16 @@ def main(argv: list[str] | None = None) -> int:
     from orchestration.interrupt import exit_code, held_while_starting, in_main_thread
 
     with held_while_starting() as early:  # a Ctrl-C during the start-up: honoured, once nothing is half done
+        args = make_parser().parse_args(argv)
         # the command line draws into files only: the Agg backend, unless the user chose one with MPLBACKEND (the
         # library modules leave the backend alone, so that a notebook keeps its inline figures; the environment is
-        # left alone too, so that what this process starts, a notebook kernel say, chooses its own)
-        if "MPLBACKEND" not in os.environ:
+        # left alone too, so that what this process starts, a notebook kernel say, chooses its own); not imported
+        # at all for a command that draws nothing (--no-figures; --help has exited above): matplotlib is a quarter
+        # of a short run's start-up
+        if "MPLBACKEND" not in os.environ and not getattr(args, "no_figures", False):
             import matplotlib
 
             matplotlib.use("Agg")
-        args = make_parser().parse_args(argv)
     if early:
         print(f"mwmr: interrupted by {signal.Signals(early[0]).name} while starting; nothing was run", file=sys.stderr)
         return exit_code(early[0])

@@ -1,8 +1,10 @@
 """The command line a newcomer meets: help, version, run summary and figures, plot, progress, FMU folder."""
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,8 @@ from orchestration.results.figures import RUN_FIGURES, run_figures
 from orchestration.results.files import load_run, write_run
 from orchestration.systems.chains import followers, formation_error
 from orchestration.systems.scenarios import BUILT_IN, formation
+
+ROOT = Path(__file__).resolve().parents[2]
 
 #: this module's tests share its module-scoped fixture on one pytest-xdist worker
 pytestmark = pytest.mark.xdist_group("test_cli")
@@ -169,3 +173,24 @@ def test_a_run_interrupted_before_its_first_step_names_only_the_files_it_wrote(t
     assert f"wrote {out} (results.csv, run.json, metrics.json)" in captured.out
     assert "figures" not in captured.out and not (out / "figures").exists()
     assert "interrupted by SIGINT at t = 0 s" in captured.err
+
+
+def test_a_run_without_figures_imports_no_matplotlib(tmp_path, fmu_paths):
+    """matplotlib (a quarter of a short run's start-up) is imported only by a command that draws: `mwmr run
+    --no-figures` through the FMUs ends with none of it loaded, `mwmr --help` too; a run with figures selects Agg."""
+    fmu_dir = str(next(iter(fmu_paths.values())).parent)
+    code = ("import sys; from orchestration.cli import main; code = main(sys.argv[1:]); "
+            "print(code, 'matplotlib' in sys.modules)")
+    base = ["run", "paper", "--stop-time", "0.1", "--quiet", "--fmu-dir", fmu_dir]
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    quiet = subprocess.run([sys.executable, "-c", code, *base, "--no-figures", "--out", str(tmp_path / "a")],
+                           capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    assert quiet.stdout.split()[-2:] == ["0", "False"], quiet.stdout[-500:] + quiet.stderr[-2000:]
+    drawn = subprocess.run([sys.executable, "-c", code + "; import matplotlib; print(matplotlib.get_backend())",
+                            *base, "--out", str(tmp_path / "b")], capture_output=True, text=True, env=env, cwd=ROOT,
+                           timeout=300)
+    assert [w.lower() for w in drawn.stdout.split()[-3:]] == ["0", "true", "agg"], drawn.stdout[-500:] + drawn.stderr[-2000:]
+    helped = subprocess.run([sys.executable, "-c", "import sys; from orchestration.cli import main\ntry:\n    "
+                             "main(['--help'])\nexcept SystemExit:\n    pass\nprint('matplotlib' in sys.modules)"],
+                            capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    assert helped.stdout.strip().splitlines()[-1] == "False"

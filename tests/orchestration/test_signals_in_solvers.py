@@ -106,10 +106,10 @@ def test_a_sigint_inside_any_back_ends_solve_interrupts_the_run(backend, monkeyp
 STARTUP_HOOK = """
 import os, signal, sys
 
-class _SignalAtImport:  # raises the signal when the command line first imports matplotlib (its start-up)
+class _SignalAtImport:  # raises the signal when the command line first imports {module} (its start-up)
     done = False
     def find_spec(self, name, path=None, target=None):
-        if name == "matplotlib" and not self.done:
+        if name == "{module}" and not self.done:
             self.done = True
             os.kill(os.getpid(), signal.{name})
         return None
@@ -119,14 +119,18 @@ sys.meta_path.insert(0, _SignalAtImport())
 
 
 @pytest.mark.parametrize("name, code", [("SIGINT", 130), ("SIGTERM", 143)])
-def test_a_signal_during_the_start_up_imports_ends_the_command_cleanly(name, code, tmp_path):
+@pytest.mark.parametrize("module, figures", [("numpy", ["--no-figures"]), ("matplotlib", [])],
+                         ids=["first-numpy-import", "matplotlib-for-figures"])
+def test_a_signal_during_the_start_up_imports_ends_the_command_cleanly(name, code, module, figures, tmp_path):
+    """Numpy's first import comes with the parser (the QP back ends' names); matplotlib's only for a command that
+    draws (--no-figures imports none of it): a signal during either is honoured, nothing run."""
     import os
 
-    (tmp_path / "sitecustomize.py").write_text(STARTUP_HOOK.replace("{name}", name))
+    (tmp_path / "sitecustomize.py").write_text(STARTUP_HOOK.replace("{name}", name).replace("{module}", module))
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), str(ROOT), env.get("PYTHONPATH", "")])
     proc = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "paper", "--stop-time", "0.1",
-                           "--no-figures", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                           *figures, "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True,
                           cwd=ROOT, env=env, timeout=300)
     assert proc.returncode == code, (proc.returncode, proc.stderr[-2000:])
     assert "Traceback" not in proc.stderr and f"interrupted by {name} while starting" in proc.stderr
