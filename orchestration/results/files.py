@@ -212,7 +212,8 @@ def read_results(path: Path, stride: int = 1) -> tuple[list[str], np.ndarray]:
     bad = np.flatnonzero(~(steps > 0))
     if bad.size:
         i = int(bad[0])
-        raise RunFilesError(f"{path}: time does not increase at line {i + 3} (t = {float(data[i + 1, 0])!r} after "
+        where = f"at line {i + 3}" if stride == 1 else f"between the rows read near line {i * stride + 2}"
+        raise RunFilesError(f"{path}: time does not increase {where} (t = {float(data[i + 1, 0])!r} after "
                             f"{float(data[i, 0])!r})")
     return header, data
 
