@@ -60,7 +60,10 @@ FMU_RUNTIME_PACKAGES = ("numpy", "scipy", "osqp")
 
 def fmu_requirements() -> list[str]:
     """The project's requirement lines of :data:`FMU_RUNTIME_PACKAGES`: from pyproject.toml in a source checkout,
-    else from the installed distribution's metadata."""
+    else from the installed distribution's metadata; each in one canonical form (:func:`canonical_requirement`), so
+    that a checkout and an installed copy of the same sources make the same source hash (the metadata writes
+    ``osqp<1.2,>=1.0`` for pyproject's ``osqp>=1.0,<1.2``: an installed copy once took the checkout's FMUs for stale
+    and rebuilt them under another name while the tests read them)."""
     pyproject = ROOT / "pyproject.toml"
     if pyproject.is_file():
         deps = tomllib.loads(pyproject.read_text())["project"]["dependencies"]
@@ -68,8 +71,23 @@ def fmu_requirements() -> list[str]:
         from importlib.metadata import requires
 
         deps = [r for r in requires("mwmr-fmi") or [] if ";" not in r]
-    name = lambda req: re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].strip().lower()  # noqa: E731
-    return [d.split("#")[0].strip() for d in deps if name(d) in FMU_RUNTIME_PACKAGES]
+    reqs = [canonical_requirement(d.split("#")[0]) for d in deps]
+    return [r for r in reqs if requirement_name(r) in FMU_RUNTIME_PACKAGES]
+
+
+def requirement_name(req: str) -> str:
+    """The distribution name of a requirement line, lower case."""
+    return re.split(r"[<>=!~\[ ;]", req, maxsplit=1)[0].strip().lower()
+
+
+def canonical_requirement(req: str) -> str:
+    """A requirement without marker or extras (what the FMU runtime's lines are) as ``name`` and its version
+    specifiers sorted, comma-separated, no spaces: the form the packaging library, and so the installed metadata,
+    gives it."""
+    req = req.strip()
+    name = re.split(r"[<>=!~ ]", req, maxsplit=1)[0].strip()
+    specs = sorted(s.strip().replace(" ", "") for s in req[len(name):].split(",") if s.strip())
+    return name + ",".join(specs)
 
 
 BUILD_INFO = "resources/mwmr_build.json"

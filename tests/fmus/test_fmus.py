@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import re
 import zipfile
+from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -367,10 +368,31 @@ def test_fmu_requirements_come_from_the_project(fmu_paths):
     from fmus.build import FMU_RUNTIME_PACKAGES, fmu_requirements
 
     deps = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())["project"]["dependencies"]
-    expected = [d for d in deps if d.split(">")[0].split("=")[0].split("<")[0] in FMU_RUNTIME_PACKAGES]
+    # pyproject's lines of those packages, their specifiers sorted (the form the installed metadata writes)
+    lines = [d.split("#")[0].strip() for d in deps if d.split(">")[0].split("=")[0].split("<")[0] in FMU_RUNTIME_PACKAGES]
+    expected = [re.match(r"[A-Za-z0-9_.-]+", d).group(0) + ",".join(sorted(re.sub(r"^[A-Za-z0-9_.-]+", "", d).split(",")))
+                for d in lines]
     assert fmu_requirements() == expected and len(expected) == len(FMU_RUNTIME_PACKAGES)
     with zipfile.ZipFile(next(iter(fmu_paths.values()))) as z:
         assert z.read("resources/requirements.txt").decode().split() == expected
+
+
+def test_a_checkout_and_an_installed_copy_make_the_same_source_hash(monkeypatch):
+    """The requirement lines, read from pyproject.toml (a checkout) or from the installed metadata (pip install .),
+    are the same: so is the source hash, and an installed copy does not take a checkout's FMUs for stale (it
+    rebuilt them under another package name while other tests read them)."""
+    from importlib.metadata import PackageNotFoundError, requires
+
+    import fmus.build as build
+
+    try:
+        requires("mwmr-fmi")
+    except PackageNotFoundError:
+        pytest.skip("mwmr-fmi is not installed: no metadata to compare with")
+    from_checkout, hash_checkout = build.fmu_requirements(), build.source_hash()
+    monkeypatch.setattr(build, "ROOT", Path("/nonexistent-checkout"))
+    assert build.fmu_requirements() == from_checkout
+    assert build.source_hash() == hash_checkout
 
 
 @pytest.mark.parametrize("fmu", FMU_NAMES)
