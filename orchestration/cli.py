@@ -255,6 +255,7 @@ def _compare(args) -> int:
 
 
 def _plot(args) -> int:
+    from orchestration.results import outdir
     from orchestration.results.figures import write_run_figures
     from orchestration.results.files import RunFilesError, load_run, record_files
     from orchestration.results.result import MissingColumn
@@ -264,7 +265,7 @@ def _plot(args) -> int:
         result = load_run(args.run_dir, max_values=PLOT_MAX_VALUES)
         for note in result.notes:  # (a long run: the figures draw every k-th row)
             print(f"mwmr plot: note: {note}")
-        _check_folder_to_write(out, "--out" if args.out else "the figures folder")
+        outdir.check(out, "--out" if args.out else "the figures folder")
         paths = write_run_figures(result, out)
         if args.animate:
             from orchestration.results.animation import GIF_NAME, animate
@@ -293,18 +294,6 @@ PLOT_MAX_VALUES = 4_000_000
 
 #: The errors of a full disk or a failing device: the command's failure (exit 1), not the user's input (2).
 DISK_ERRNOS = (errno.ENOSPC, errno.EIO, errno.EDQUOT)
-
-
-def _check_folder_to_write(folder: Path, what: str) -> None:
-    """Refuse, before anything is drawn, a folder to write into that cannot be one: an existing file, or a path
-    below a file (one that cannot be made for another reason, under /proc say, fails as it is made: an OSError)."""
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"{what} {folder} is a file, not a folder")
-    probe = folder.parent
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        raise ValueError(f"{what} {folder} lies below the file {probe}")
 
 
 def _export_ssp(args) -> int:
@@ -611,9 +600,6 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # a path a command was given or writes to that cannot be used, named in one line
         print(f"mwmr {args.command}: {_os_error(exc)}", file=sys.stderr)
         return 1 if exc.errno in DISK_ERRNOS else 2
-    except RecursionError:  # (every file the commands read goes through orchestration.inputs, which names it)
-        print(f"mwmr {args.command}: an input is nested too deeply to be followed", file=sys.stderr)
-        return 2
     finally:
         if in_main_thread():
             signal.signal(signal.SIGTERM, previous)

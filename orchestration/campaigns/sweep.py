@@ -411,23 +411,33 @@ def check_row(row, path: Path, cases: dict[str, dict] | None) -> str | None:
     return None
 
 
-def folder_context(out: Path, spec: SweepSpec) -> tuple[str, bool]:
-    """The context hash the cases of the sweep folder ``out`` were made with (its spec.json's ``context``; a folder
-    of an earlier version records none: this spec's under these sources then) and whether these sources and
-    settings make the same one."""
+def recorded_context(out: Path) -> str | None:
+    """The context hash the cases of the sweep folder ``out`` were made with, as its spec.json records it (None: a
+    folder of an earlier version records none)."""
     from orchestration.inputs import InputFileError, read_json
 
     try:
         recorded = read_json(Path(out) / "spec.json", "spec.json").get("context")
     except InputFileError:
-        recorded = None
+        return None
+    return recorded if isinstance(recorded, str) else None
+
+
+def _current_context(spec: SweepSpec) -> str | None:
+    """:func:`context_hash` of ``spec`` under these sources, or None where its base cannot be resolved from here (a
+    system file given by a relative path)."""
     try:
-        now = context_hash(spec)
-    except ValueError:  # the base cannot be resolved from here (a system file given by a relative path)
-        now = None
-    if not isinstance(recorded, str):
-        return now, True
-    return recorded, recorded == now
+        return context_hash(spec)
+    except ValueError:
+        return None
+
+
+def folder_context(out: Path, spec: SweepSpec) -> tuple[str | None, bool]:
+    """The context hash the cases of the sweep folder ``out`` were made with (:func:`recorded_context`; for an
+    earlier version's folder, this spec's under these sources) and whether these sources and settings make the
+    same one."""
+    recorded, now = recorded_context(out), _current_context(spec)
+    return (now, True) if recorded is None else (recorded, recorded == now)
 
 
 def folder_cases(out: Path, spec: SweepSpec) -> dict[str, dict] | None:
@@ -435,7 +445,7 @@ def folder_cases(out: Path, spec: SweepSpec) -> dict[str, dict] | None:
     far as its case files go (a case's id starts with its number: an earlier run with a larger ``--limit`` left
     more than spec.json's count); None when it cannot be known (an earlier version's folder whose base cannot be
     resolved from here)."""
-    context, _ = folder_context(out, spec)
+    context = recorded_context(out) or _current_context(spec)  # (the sources' own hash only where none is recorded)
     if context is None:
         return None
     numbers = [int(f.name[:CASE_NUMBER_DIGITS]) for f in (Path(out) / "cases").glob("*.json")

@@ -374,10 +374,6 @@ def _process_state(pid: int) -> str | None:
     return after[0] if after else None
 
 
-def part_names(part: System) -> str:
-    return ", ".join(c.name for c in part.components)
-
-
 def _merge(system, engine, parts, payloads, start, csv_path, part_csv) -> RunResult:
     parameters = {c.name: dict(c.parameters) for c in system.components}
     errors = [(i, p["error"]) for i, p in enumerate(payloads) if "error" in p]

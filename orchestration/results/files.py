@@ -70,9 +70,11 @@ TEMPORARY = tuple(temporary_pattern(n) for n in RUN_FILES if n != "figures")  # 
 def recorded_files(manifest: Path) -> list[str] | None:
     """The files an earlier mwmr run or comparison recorded as its own in ``manifest`` (its ``files`` list), or
     None when there is no such manifest (missing, unreadable, or not one written by mwmr)."""
+    from orchestration.inputs import InputFileError, read_json
+
     try:
-        info = json.loads(manifest.read_text())
-    except (OSError, ValueError):
+        info = read_json(manifest, manifest.name, table=False)
+    except InputFileError:
         return None
     files = info.get("files") if isinstance(info, dict) else None
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
@@ -285,10 +287,12 @@ def record_files(out: Path, names: list[str]) -> None:
     """Add ``names`` (paths relative to the run folder ``out``) to the files its ``run.json`` lists as the run's
     own, atomically, so that a later run into the folder replaces them instead of refusing them as a user's files
     (nothing happens when ``out`` holds no readable run.json)."""
+    from orchestration.inputs import InputFileError, read_json
+
     path = out / "run.json"
     try:
-        info = json.loads(path.read_text())
-    except (OSError, ValueError):
+        info = read_json(path, "run.json")
+    except InputFileError:
         return
     files = info.get("files")
     if isinstance(files, list) and not set(names) <= set(files):

@@ -34,17 +34,18 @@ class FolderInUse(OutputFolderError):
                          f"or choose another --out")
 
 
-def check(folder: Path) -> Path:
-    """``folder``, made if missing; OutputFolderError if it is a file or not writable."""
+def check(folder: Path, what: str = "--out") -> Path:
+    """``folder``, made if missing; OutputFolderError if it is a file or not writable (``what`` names it in the
+    message: the option it came from, or what it is)."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise OutputFolderError(f"--out {folder} is a file, not a folder")
+        raise OutputFolderError(f"{what} {folder} is a file, not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputFolderError(f"--out {folder} cannot be made: {exc.strerror}") from None
+        raise OutputFolderError(f"{what} {folder} cannot be made: {exc.strerror}") from None
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputFolderError(f"--out {folder} is not writable")
+        raise OutputFolderError(f"{what} {folder} is not writable")
     return folder
 
 

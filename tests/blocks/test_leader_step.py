@@ -1,6 +1,6 @@
 """The leader's accuracy bound on its step (MAX_TURN_PER_SUBSTEP): against the closed form of a robot turning at a
 constant yaw rate (a circle), the bound keeps RK4 accurate where a step beyond it is far off, and a step beyond
-it is refused, by the block, by system validation and by the FMU (fmi2Discard)."""
+it is refused, by the block and by system validation (and by the FMU: tests/fmus/test_fmus.py)."""
 
 from __future__ import annotations
 
@@ -54,8 +54,8 @@ def test_a_straight_constant_leader_takes_any_step_exactly():
     assert np.allclose(_pose_after(leader, 1e6, 1), [0.3e6, -0.1e6, 0.0], rtol=1e-12)
 
 
-def test_the_paper_leader_takes_the_scenarios_steps_and_refuses_a_thousand_seconds(archives):
-    from orchestration.loop.fmu import ComponentError, FMUComponent
+def test_the_paper_leader_takes_the_scenarios_steps_and_validation_refuses_a_thousand_seconds():
+    """(the FMU's fmi2Discard for the same step: tests/fmus/test_fmus.py)"""
     from orchestration.systems.scenarios import paper
     from orchestration.systems.system import SystemError_, validate
 
@@ -67,16 +67,3 @@ def test_the_paper_leader_takes_the_scenarios_steps_and_refuses_a_thousand_secon
                                                                          c.inputs) for c in system.components]
     with pytest.raises(SystemError_, match="accuracy bound"):
         validate(system)
-    c = FMUComponent(archives["MecanumLeader"], "far")
-    c.instantiate()
-    try:
-        c.setup(0.0)
-        c.enter_initialization()
-        c.exit_initialization()
-        x = c.vr("x")
-        with pytest.raises(ComponentError) as info:
-            c.do_step(0.0, 1000.0)
-        assert info.value.status == "DISCARD" and "accuracy bound" in info.value.messages[-1]
-        assert c.get_real([x]) == [0.0]  # refused before anything moved (4.2.4: stepFailed, then terminate or reset)
-    finally:
-        c.free()

@@ -531,24 +531,24 @@ def test_a_python_exception_in_a_step_is_an_error_status_with_its_message(drive,
     d.c.do_step(0.0, 0.01)
 
 
-def test_the_mpc_refuses_a_step_other_than_its_first_with_discard(archives):
+def test_the_mpc_refuses_a_step_other_than_its_first_with_discard(drive):
     """canHandleVariableCommunicationStepSize = false, kept: FormationMPC stepped at 0.05 s then asked for 0.1 s
     returns fmi2Discard naming both steps (it once counted calls: steps 0.05, 0.1, 0.05 made it sample at 0, 0.15
     and 0.25)."""
-    from orchestration.loop.fmu import FMUComponent
+    d = drive("FormationMPC", "fixed-step")
+    d.c.do_step(0.0, 0.05)
+    d.c.do_step(0.05, 0.05)
+    with pytest.raises(ComponentError) as err:
+        d.c.do_step(0.1, 0.1)
+    assert err.value.status == "DISCARD"
+    assert any("dt = 0.1 is invalid: it differs from this sampler's first step 0.05 s" in m for m in err.value.messages)
 
-    c = FMUComponent(archives["FormationMPC"], "fixed-step")
-    c.instantiate()
-    try:
-        c.setup(0.0)
-        c.enter_initialization()
-        c.exit_initialization()
-        c.do_step(0.0, 0.05)
-        c.do_step(0.05, 0.05)
-        with pytest.raises(ComponentError) as err:
-            c.do_step(0.1, 0.1)
-        assert err.value.status == "DISCARD"
-        assert any("dt = 0.1 is invalid: it differs from this sampler's first step 0.05 s" in m
-                   for m in err.value.messages)
-    finally:
-        c.free()
+
+def test_the_leader_refuses_a_step_beyond_its_accuracy_bound_with_discard(drive):
+    """MecanumLeader asked for one step of 1000 s (one RK4 step put it 43,750 m away): fmi2Discard naming the
+    accuracy bound, refused before anything moved (4.2.4: stepFailed, then terminate or reset)."""
+    d = drive("MecanumLeader", "far")
+    with pytest.raises(ComponentError) as info:
+        d.c.do_step(0.0, 1000.0)
+    assert info.value.status == "DISCARD" and "accuracy bound" in info.value.messages[-1]
+    assert d.get(["x"]) == {"x": 0.0}

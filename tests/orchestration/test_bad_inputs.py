@@ -395,3 +395,14 @@ def test_a_resume_with_a_smaller_limit_keeps_the_other_cases_for_the_report(made
     code, err = _cli(["sweep", "--report", folder], capsys)
     assert code == 0 and err == []
     assert len((folder / "summary.csv").read_text().splitlines()) == 1 + 2  # (the header, both cases)
+
+
+def test_a_run_into_a_folder_holding_a_deeply_nested_run_json_is_refused_in_one_line(tmp_path, capsys):
+    """The output folder's run.json is read to tell an earlier run's files from a user's: nested too deeply to be
+    read, it is no earlier run's, and the run is refused naming it (no RecursionError)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "run.json").write_text("{\"files\": " + "[" * DEEP + "]" * DEEP + "}")
+    code, err = _cli(["run", "paper", "--engine", "direct", "--stop-time", "0.1", "--quiet", "--no-figures",
+                      "--out", out], capsys)
+    assert code == 2 and len(err) == 1 and "run.json" in err[0], err
